@@ -1,0 +1,20 @@
+"""Matplotlib set-up shared by the plotting modules: always the headless Agg backend."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg", force=True)
+
+import matplotlib.pyplot as plt
+
+DPI = 120
+
+
+def save(fig, path) -> None:
+    """Write ``fig`` as PNG to ``path`` and release it."""
+    fig.savefig(path, dpi=DPI, bbox_inches="tight")
+    plt.close(fig)
+
+
+__all__ = ["DPI", "plt", "save"]

@@ -1,0 +1,309 @@
+"""Synthetic aerotether output for the tests, written with pyarrow.
+
+The schemas mirror what the Rust binary writes: one row per run, SI units in
+the column suffix and in each Arrow field's ``unit`` metadata.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+TETHER_DENSITY = 970.0  # kg/m^3, UHMWPE-like
+
+UNITS = {
+    "run_id": None,
+    "status": None,
+    "periapse_altitude_m": "m",
+    "tether_length_m": "m",
+    "tether_diameter_m": "m",
+    "segments": "1",
+    "rho_b": "1",
+    "probe_mass_kg": "kg",
+    "density_scale": "1",
+    "dt_s": "s",
+    "tether_mass_kg": "kg",
+    "peak_strain": "1",
+    "peak_strain_pass": "1",
+    "delta_apoapse_m": "m",
+    "min_probe_altitude_m": "m",
+    "slack_events": "1",
+    "slack_events_pass": "1",
+    "strain_limit_exceeded": None,
+    "strength_exceeded": None,
+    "wall_time_s": "s",
+}
+
+TYPES = {
+    "run_id": pa.int64(),
+    "status": pa.string(),
+    "segments": pa.int64(),
+    "slack_events": pa.int64(),
+    "slack_events_pass": pa.int64(),
+    "strain_limit_exceeded": pa.bool_(),
+    "strength_exceeded": pa.bool_(),
+}
+
+
+def _table(columns: dict[str, list]) -> pa.Table:
+    fields, arrays = [], []
+    for name, values in columns.items():
+        typ = TYPES.get(name, pa.float64())
+        unit = UNITS.get(name)
+        fields.append(pa.field(name, typ, metadata={"unit": unit} if unit else None))
+        arrays.append(pa.array(values, type=typ))
+    return pa.Table.from_arrays(arrays, schema=pa.schema(fields))
+
+
+def tether_mass(length_m: float, diameter_m: float) -> float:
+    return TETHER_DENSITY * math.pi * diameter_m**2 / 4.0 * length_m
+
+
+# Grid campaign: peak strain by (length km, diameter mm, periapse km); None = run failed.
+GRID_ALTITUDES = (110e3, 125e3)
+GRID_LENGTHS = (20e3, 50e3)
+GRID_DIAMETERS = (1e-3, 2e-3)
+GRID_STRAIN = {
+    # (L, d, alt): (status, peak_strain)
+    (20e3, 1e-3, 110e3): ("ok", 0.035),  # exceeds 0.03 and 0.02
+    (20e3, 1e-3, 125e3): ("ok", 0.022),
+    (50e3, 1e-3, 110e3): ("diverged", None),  # would be light enough, but a run failed
+    (50e3, 1e-3, 125e3): ("ok", 0.015),
+    (20e3, 2e-3, 110e3): ("ok", 0.012),  # <- lightest design under 0.02 with all runs ok
+    (20e3, 2e-3, 125e3): ("ok", 0.008),
+    (50e3, 2e-3, 110e3): ("ok", 0.018),
+    (50e3, 2e-3, 125e3): ("corrector_failed", None),
+}
+GRID_ANSWER_002 = {"tether_length_m": 20e3, "tether_diameter_m": 2e-3, "segments": 20}
+
+
+def make_grid_campaign(directory: Path, with_varied: bool = True, two_parts: bool = True) -> Path:
+    """2×2×2 grid over periapse altitude, tether length and diameter."""
+    directory = Path(directory)
+    (directory / "runs").mkdir(parents=True, exist_ok=True)
+    rows = []
+    for run_id, (alt, length, diam) in enumerate(
+        itertools.product(GRID_ALTITUDES, GRID_LENGTHS, GRID_DIAMETERS)
+    ):
+        status, strain = GRID_STRAIN[(length, diam, alt)]
+        ok = status == "ok"
+        rows.append(
+            {
+                "run_id": run_id,
+                "status": status,
+                "periapse_altitude_m": alt,
+                "tether_length_m": length,
+                "tether_diameter_m": diam,
+                "segments": 20,
+                "rho_b": 0.5,
+                "probe_mass_kg": 50.0,
+                "density_scale": 1.0,
+                "dt_s": 0.01,
+                "tether_mass_kg": tether_mass(length, diam),
+                "peak_strain": strain,
+                "peak_strain_pass": None if strain is None else 0.9 * strain,
+                "delta_apoapse_m": None if not ok else -(200e3 - alt) * 8.0 * (length / 20e3),
+                "min_probe_altitude_m": None if not ok else alt - length,
+                "slack_events": None if not ok else int(run_id % 3),
+                "slack_events_pass": None if not ok else int(run_id % 2),
+                "strain_limit_exceeded": None if not ok else strain > 0.03,
+                "strength_exceeded": None if not ok else False,
+                "wall_time_s": 1.5 + 0.1 * run_id,
+            }
+        )
+    parts = [rows[:5], rows[5:]] if two_parts else [rows]
+    for i, part in enumerate(parts):
+        cols = {k: [r[k] for r in part] for k in rows[0]}
+        pq.write_table(_table(cols), directory / "runs" / f"part-{i:05d}.parquet")
+    meta = {
+        "name": "synthetic-grid",
+        "kind": "grid",
+        "samples": 1,
+        "strain_limit": 0.03,
+    }
+    if with_varied:
+        meta["varied"] = ["periapse_altitude_m", "tether_length_m", "tether_diameter_m"]
+    (directory / "campaign.json").write_text(json.dumps(meta, indent=2))
+    return directory
+
+
+def make_mc_campaign(directory: Path, samples: int = 300, seed: int = 7) -> Path:
+    """Monte-Carlo campaign: density scale and probe mass sampled at two periapses."""
+    directory = Path(directory)
+    (directory / "runs").mkdir(parents=True, exist_ok=True)
+    rng = np.random.default_rng(seed)
+    n = samples
+    alt = rng.choice([115e3, 120e3], size=n)
+    dens = rng.lognormal(0.0, 0.25, size=n)
+    mass = rng.normal(50.0, 3.0, size=n)
+    strain = 0.018 * dens * (mass / 50.0) * np.exp(-(alt - 115e3) / 20e3) + rng.normal(0, 0.001, n)
+    status = np.where(rng.random(n) < 0.05, "energy_growth", "ok").astype(object)
+    status[:3] = "surface_impact"
+    ok = status == "ok"
+    cols = {
+        "run_id": list(range(n)),
+        "status": status.tolist(),
+        "periapse_altitude_m": alt.tolist(),
+        "tether_length_m": [30e3] * n,
+        "tether_diameter_m": [1.5e-3] * n,
+        "segments": [20] * n,
+        "rho_b": [0.5] * n,
+        "probe_mass_kg": mass.tolist(),
+        "density_scale": dens.tolist(),
+        "dt_s": [0.01] * n,
+        "tether_mass_kg": [tether_mass(30e3, 1.5e-3)] * n,
+        "peak_strain": [float(s) * 1.05 if o else None for s, o in zip(strain, ok)],
+        "peak_strain_pass": [float(s) if o else None for s, o in zip(strain, ok)],
+        "delta_apoapse_m": [float(-4e5 * d) if o else None for d, o in zip(dens, ok)],
+        "min_probe_altitude_m": [float(a - 30e3 + 500 * d) if o else None for a, d, o in zip(alt, dens, ok)],
+        "slack_events": [int(d > 1.2) if o else None for d, o in zip(dens, ok)],
+        "slack_events_pass": [int(d > 1.3) if o else None for d, o in zip(dens, ok)],
+        "strain_limit_exceeded": [bool(s * 1.05 > 0.03) if o else None for s, o in zip(strain, ok)],
+        "strength_exceeded": [bool(s * 1.05 > 0.035) if o else None for s, o in zip(strain, ok)],
+        "wall_time_s": rng.uniform(1, 2, n).tolist(),
+    }
+    pq.write_table(_table(cols), directory / "runs" / "part-00000.parquet")
+    meta = {
+        "name": "synthetic-mc",
+        "kind": "monte_carlo",
+        "samples": n,
+        "strain_limit": 0.03,
+        "varied": ["periapse_altitude_m", "density_scale", "probe_mass_kg"],
+    }
+    (directory / "campaign.json").write_text(json.dumps(meta, indent=2))
+    return directory
+
+
+def make_timeseries(path: Path, elements: int = 4, steps: int = 400) -> Path:
+    """Orbiter on an inclined ellipse with a hanging tether below it."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    mu, radius = 4.2828e13, 3389.5e3  # Mars
+    rp, ra = radius + 300e3, radius + 2000e3
+    a = 0.5 * (rp + ra)
+    e = (ra - rp) / (ra + rp)
+    t = np.linspace(-600.0, 600.0, steps)
+    n_mean = math.sqrt(mu / a**3)
+    # Solve Kepler for the eccentric anomaly (time measured from periapse).
+    M = n_mean * t
+    E = M.copy()
+    for _ in range(30):
+        E = E - (E - e * np.sin(E) - M) / (1 - e * np.cos(E))
+    x = a * (np.cos(E) - e)
+    y = a * math.sqrt(1 - e * e) * np.sin(E)
+    edot = n_mean / (1 - e * np.cos(E))
+    vx = -a * np.sin(E) * edot
+    vy = a * math.sqrt(1 - e * e) * np.cos(E) * edot
+    inc = math.radians(30.0)
+    rot = np.array([[1, 0, 0], [0, math.cos(inc), -math.sin(inc)], [0, math.sin(inc), math.cos(inc)]])
+    r_orb = (rot @ np.vstack([x, y, np.zeros_like(x)])).T
+    v_orb = (rot @ np.vstack([vx, vy, np.zeros_like(vx)])).T
+    length = 20e3
+    radial = r_orb / np.linalg.norm(r_orb, axis=1, keepdims=True)
+    along = v_orb / np.linalg.norm(v_orb, axis=1, keepdims=True)
+    cols: dict[str, np.ndarray] = {"step": np.arange(steps, dtype=np.int64), "time_s": t}
+    peak = np.exp(-(t / 120.0) ** 2)
+    for j in range(elements):
+        cols[f"strain_e{j:03d}"] = 0.004 + 0.03 * peak * (1.0 + 0.3 * j / max(1, elements - 1)) + 0.001 * np.sin(
+            t / 10.0 + j
+        )
+    fields = [pa.field("step", pa.int64()), pa.field("time_s", pa.float64(), metadata={"unit": "s"})]
+    fields += [pa.field(f"strain_e{j:03d}", pa.float64(), metadata={"unit": "1"}) for j in range(elements)]
+    for i in range(elements + 1):
+        s = i / elements
+        trail = 0.15 * peak * s
+        pos = r_orb - (radial * (1 - trail[:, None]) - along * trail[:, None]) * (s * length)
+        vel = v_orb * (1.0 - 0.01 * s)
+        for k, comp in enumerate("xyz"):
+            cols[f"pos_{comp}_n{i:03d}_m"] = pos[:, k]
+            fields.append(pa.field(f"pos_{comp}_n{i:03d}_m", pa.float64(), metadata={"unit": "m"}))
+        for k, comp in enumerate("xyz"):
+            cols[f"vel_{comp}_n{i:03d}_m_per_s"] = vel[:, k]
+            fields.append(pa.field(f"vel_{comp}_n{i:03d}_m_per_s", pa.float64(), metadata={"unit": "m/s"}))
+    order = [f.name for f in fields]
+    table = pa.Table.from_arrays([pa.array(cols[name]) for name in order], schema=pa.schema(fields))
+    pq.write_table(table, path)
+    return path
+
+
+# Precision table: method -> ladder of (setting, cpu_time_s, rel error); hand-built so
+# that the fastest method per level is known (see test_precision.py).
+PRECISION_LADDERS = {
+    "genalpha-one-pass-rho0.5": ("dt_s", [(0.1, 1.0, 1e-1), (0.05, 2.0, 1e-3), (0.025, 4.0, 1e-5)]),
+    "rk4": ("dt_s", [(0.1, 0.5, 1e-2), (0.05, 1.0, 1e-3), (0.025, 8.0, 1e-7)]),
+    "dop853": ("rtol", [(1e-3, 3.0, 5e-3), (1e-6, 3.5, 1e-6), (1e-9, 6.0, 1e-9)]),
+}
+
+
+def make_precision(directory: Path) -> Path:
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    rows = {k: [] for k in (
+        "scene", "method", "setting", "setting_kind", "cpu_time_s", "steps", "force_evaluations",
+        "err_delta_apoapse_abs", "err_delta_apoapse_rel", "err_peak_strain_pass_abs",
+        "err_peak_strain_pass_rel", "err_energy_abs", "err_energy_rel",
+    )}
+    for scene, scale in (("pass-nominal", 1.0), ("pass-deep", 3.0)):
+        for method, (kind, ladder) in PRECISION_LADDERS.items():
+            for setting, cpu, err in ladder:
+                rows["scene"].append(scene)
+                rows["method"].append(method)
+                rows["setting"].append(setting)
+                rows["setting_kind"].append(kind)
+                rows["cpu_time_s"].append(cpu * scale)
+                rows["steps"].append(int(1000 / setting) if kind == "dt_s" else int(100 * -math.log10(setting)))
+                rows["force_evaluations"].append(4 * rows["steps"][-1])
+                rows["err_delta_apoapse_rel"].append(err)
+                rows["err_delta_apoapse_abs"].append(err * 4e5)
+                rows["err_peak_strain_pass_rel"].append(err * 2.0)
+                rows["err_peak_strain_pass_abs"].append(err * 0.04)
+                # energy error is absent (NaN) for the explicit reference methods
+                rows["err_energy_rel"].append(math.nan if method == "dop853" else err * 0.5)
+                rows["err_energy_abs"].append(math.nan)
+    types = {"scene": pa.string(), "method": pa.string(), "setting_kind": pa.string(),
+             "steps": pa.int64(), "force_evaluations": pa.int64()}
+    table = pa.table({k: pa.array(v, type=types.get(k, pa.float64())) for k, v in rows.items()})
+    pq.write_table(table, directory / "precision.parquet")
+    return directory
+
+
+def make_stability(directory: Path) -> Path:
+    """Ω × ρ_b × mode grid whose status follows the theoretical limits."""
+    from analysis import theory
+
+    directory = Path(directory)
+    (directory / "runs").mkdir(parents=True, exist_ok=True)
+    omegas = np.round(np.arange(0.2, 2.81, 0.2), 6)
+    rhos = np.round(np.linspace(0.0, 1.0, 6), 6)
+    rows = {"run_id": [], "mode": [], "omega_dt": [], "rho_b": [], "dt_s": [], "status": []}
+    rid = 0
+    for mode in ("one-pass", "converged", "implicit"):
+        for om, rho in itertools.product(omegas, rhos):
+            if mode == "one-pass":
+                limit = theory.omega_one_pass(rho)
+            elif mode == "converged":
+                limit = theory.omega_iter(rho)
+            else:
+                limit = math.inf
+            status = "ok" if om < limit else ("energy_growth" if mode == "one-pass" else "corrector_failed")
+            for _ in range(2):  # two repeats per cell
+                rows["run_id"].append(rid)
+                rows["mode"].append(mode)
+                rows["omega_dt"].append(float(om))
+                rows["rho_b"].append(float(rho))
+                rows["dt_s"].append(float(om) / 100.0)
+                rows["status"].append(status)
+                rid += 1
+    types = {"run_id": pa.int64(), "mode": pa.string(), "status": pa.string()}
+    table = pa.table({k: pa.array(v, type=types.get(k, pa.float64())) for k, v in rows.items()})
+    pq.write_table(table, directory / "runs" / "part-00000.parquet")
+    (directory / "campaign.json").write_text(
+        json.dumps({"name": "synthetic-stability", "kind": "grid", "varied": ["omega_dt", "rho_b", "mode"]})
+    )
+    return directory

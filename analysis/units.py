@@ -1,0 +1,150 @@
+"""Units and axis labels derived from column names.
+
+Column names carry their SI unit as a suffix (``tether_length_m``,
+``probe_mass_kg``, ``entry_speed_m_per_s``, ...).  This module turns a column
+name into a human label and a display scale: lengths such as altitudes and
+tether lengths are shown in km, diameters in mm, stresses in MPa, and the label
+states the displayed unit.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+# Longest suffixes first so that ``_m_per_s`` wins over ``_s`` and ``_m``.
+SUFFIX_UNITS: tuple[tuple[str, str], ...] = (
+    ("_kg_per_m3", "kg/m³"),
+    ("_m_per_s2", "m/s²"),
+    ("_m_per_s", "m/s"),
+    ("_rad_per_s", "rad/s"),
+    ("_kg", "kg"),
+    ("_pa", "Pa"),
+    ("_deg", "deg"),
+    ("_rad", "rad"),
+    ("_n", "N"),
+    ("_j", "J"),
+    ("_w", "W"),
+    ("_s", "s"),
+    ("_m", "m"),
+)
+
+#: Columns that are dimensionless although their names carry no unit suffix.
+DIMENSIONLESS = frozenset(
+    {
+        "peak_strain",
+        "peak_strain_pass",
+        "rho_b",
+        "density_scale",
+        "omega_dt",
+        "strain_limit",
+    }
+)
+
+#: Columns that are counts.
+COUNTS = frozenset({"segments", "slack_events", "slack_events_pass", "steps", "force_evaluations"})
+
+#: Readable names for columns whose plain underscore-to-space form reads badly.
+PRETTY_NAMES: Mapping[str, str] = {
+    "delta_apoapse_m": "Δ apoapse",
+    "rho_b": "ρ_b (high-frequency spectral radius)",
+    "omega_dt": "Ω = ω_max·Δt",
+    "peak_strain": "peak strain",
+    "peak_strain_pass": "peak strain in pass",
+    "slack_events_pass": "slack events in pass",
+    "min_probe_altitude_m": "min probe altitude",
+    "dt_s": "time step",
+}
+
+_KM_HINTS = ("altitude", "apoapse", "periapse", "length", "radius", "distance", "range")
+_MM_HINTS = ("diameter", "thickness")
+_MPA_HINTS = ("stress", "strength", "modulus")
+
+
+def unit_from_suffix(column: str) -> str | None:
+    """SI unit encoded in the column-name suffix; ``"-"`` for known
+    dimensionless columns and counts; ``None`` when nothing is recognised."""
+    if column in DIMENSIONLESS or column in COUNTS:
+        return "-"
+    lower = column.lower()
+    for suffix, unit in SUFFIX_UNITS:
+        if lower.endswith(suffix):
+            return unit
+    return None
+
+
+def strip_unit_suffix(column: str) -> str:
+    lower = column.lower()
+    if column in DIMENSIONLESS or column in COUNTS:
+        return column
+    for suffix, _ in SUFFIX_UNITS:
+        if lower.endswith(suffix):
+            return column[: -len(suffix)]
+    return column
+
+
+def display_scale(column: str, units: Mapping[str, str] | None = None) -> tuple[float, str | None]:
+    """``(factor, unit)`` so that ``value * factor`` is expressed in ``unit``.
+
+    Lengths describing altitudes, orbits and tether lengths are shown in km,
+    diameters in mm, stresses in MPa; everything else in its SI unit.  When the
+    suffix says nothing, the Arrow field metadata unit (``units[column]``) is used.
+    """
+    unit = unit_from_suffix(column)
+    if unit is None and units is not None:
+        unit = units.get(column)
+    lower = column.lower()
+    if unit == "m":
+        if any(h in lower for h in _MM_HINTS):
+            return 1e3, "mm"
+        if any(h in lower for h in _KM_HINTS) or lower.startswith("pos_"):
+            return 1e-3, "km"
+        return 1.0, "m"
+    if unit == "Pa" and any(h in lower for h in _MPA_HINTS):
+        return 1e-6, "MPa"
+    return 1.0, unit
+
+
+def pretty_name(column: str) -> str:
+    if column in PRETTY_NAMES:
+        return PRETTY_NAMES[column]
+    return strip_unit_suffix(column).replace("_", " ")
+
+
+def axis_label(column: str, units: Mapping[str, str] | None = None) -> str:
+    """Axis label with the displayed unit, e.g. ``"tether length [km]"``,
+    ``"tether diameter [mm]"``, ``"peak strain [-]"``, ``"segments (count)"``."""
+    name = pretty_name(column)
+    if column in COUNTS:
+        return f"{name} (count)"
+    _, unit = display_scale(column, units)
+    if unit is None or unit == "":
+        return name
+    if unit in ("-", "1"):
+        return f"{name} [-]"
+    return f"{name} [{unit}]"
+
+
+def format_value(column: str, value, units: Mapping[str, str] | None = None) -> str:
+    """Short text for a parameter value in its display unit (``"110 km"``)."""
+    factor, unit = display_scale(column, units)
+    try:
+        v = float(value) * factor
+    except (TypeError, ValueError):
+        return str(value)
+    text = f"{v:.4g}"
+    if unit and unit not in ("-", "1"):
+        text += f" {unit}"
+    return text
+
+
+__all__ = [
+    "COUNTS",
+    "DIMENSIONLESS",
+    "SUFFIX_UNITS",
+    "axis_label",
+    "display_scale",
+    "format_value",
+    "pretty_name",
+    "strip_unit_suffix",
+    "unit_from_suffix",
+]

@@ -1,0 +1,125 @@
+//! Input errors: every one names the key path, the value and what is allowed.
+
+use std::fmt;
+
+/// A rejected scene or campaign file. Displayed as one or two readable lines.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpecError {
+    /// Dotted key path (`tether.length_m`, `axes[2].values`), empty for parse errors that
+    /// carry their own location.
+    pub key: String,
+    /// The offending value as written (or a description).
+    pub value: String,
+    /// What would have been accepted.
+    pub allowed: String,
+    /// File the error refers to, when known.
+    pub file: Option<String>,
+}
+
+impl SpecError {
+    /// An out-of-range or ill-typed value.
+    pub fn new(
+        key: impl Into<String>,
+        value: impl fmt::Display,
+        allowed: impl Into<String>,
+    ) -> Self {
+        SpecError {
+            key: key.into(),
+            value: value.to_string(),
+            allowed: allowed.into(),
+            file: None,
+        }
+    }
+
+    /// A TOML syntax, type or unknown-key error (its message already names the key and line).
+    pub fn parse(message: String) -> Self {
+        SpecError {
+            key: String::new(),
+            value: String::new(),
+            allowed: message.trim_end().to_string(),
+            file: None,
+        }
+    }
+
+    /// A file that cannot be read.
+    pub fn io(message: String) -> Self {
+        Self::parse(message)
+    }
+
+    /// Attaches the file name.
+    pub fn in_file(mut self, path: &std::path::Path) -> Self {
+        self.file = Some(path.display().to_string());
+        self
+    }
+
+    /// Prefixes the key path (a scene inside a campaign: `base.tether.length_m`).
+    pub fn under(mut self, prefix: &str) -> Self {
+        if !self.key.is_empty() {
+            self.key = format!("{prefix}{}", self.key);
+        } else {
+            self.allowed = format!("in {prefix}: {}", self.allowed);
+        }
+        self
+    }
+}
+
+impl fmt::Display for SpecError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if let Some(file) = &self.file {
+            write!(f, "{file}: ")?;
+        }
+        if self.key.is_empty() {
+            write!(f, "{}", self.allowed)
+        } else {
+            write!(
+                f,
+                "invalid value for `{}`: {} (allowed: {})",
+                self.key, self.value, self.allowed
+            )
+        }
+    }
+}
+
+impl std::error::Error for SpecError {}
+
+/// Small range checks shared by the scene and campaign validators.
+pub mod check {
+    use super::SpecError;
+
+    /// `v` finite and > 0.
+    pub fn positive(key: &str, v: f64) -> Result<(), SpecError> {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(SpecError::new(key, v, "a finite number > 0"))
+        }
+    }
+
+    /// `v` finite and ≥ 0.
+    pub fn non_negative(key: &str, v: f64) -> Result<(), SpecError> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(())
+        } else {
+            Err(SpecError::new(key, v, "a finite number >= 0"))
+        }
+    }
+
+    /// `v` finite.
+    pub fn finite(key: &str, v: f64) -> Result<(), SpecError> {
+        if v.is_finite() {
+            Ok(())
+        } else {
+            Err(SpecError::new(key, v, "a finite number"))
+        }
+    }
+
+    /// Optional [`positive`].
+    pub fn opt_positive(key: &str, v: Option<f64>) -> Result<(), SpecError> {
+        v.map_or(Ok(()), |v| positive(key, v))
+    }
+
+    /// Optional [`finite`].
+    pub fn opt_finite(key: &str, v: Option<f64>) -> Result<(), SpecError> {
+        v.map_or(Ok(()), |v| finite(key, v))
+    }
+}

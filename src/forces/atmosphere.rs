@@ -1,0 +1,74 @@
+//! Exponential atmosphere over the oblate surface (paper Eq. 14–15, NUMERICS §6).
+//!
+//! `ρ = s·ρ_ref·exp((H_r − h)/H)` with `h = |x| − R_pl(φ)` the height above the ellipsoid along
+//! the radius and `s` a density scale factor (1 nominal; a Monte-Carlo knob). Above the
+//! atmosphere limit the density is zero and [`Exponential::density`] is not called: a cheap
+//! radius test (`|x| − R_eq ≥ limit` implies `h ≥ limit`) skips nodes far from the planet
+//! without a square root.
+
+use crate::V3;
+use crate::planet::Planet;
+
+/// Exponential density model.
+#[derive(Debug, Clone, Copy)]
+pub struct Exponential {
+    /// `s·ρ_ref·exp(H_r/H)`, the density extrapolated to h = 0 [kg/m³].
+    rho0: f64,
+    /// 1/H [1/m].
+    inv_scale_height: f64,
+    /// Atmosphere limit altitude [m].
+    pub limit_altitude: f64,
+    /// `(R_eq + limit)²`: beyond this squared radius no node can be inside.
+    outer_radius2: f64,
+}
+
+impl Exponential {
+    /// From Eq. 14's constants: ρ_ref [kg/m³], H_r [m], H [m], the limit [m] and a scale factor.
+    pub fn new(
+        planet: &Planet,
+        reference_density: f64,
+        reference_height: f64,
+        scale_height: f64,
+        limit_altitude: f64,
+        density_scale: f64,
+    ) -> Self {
+        let outer = planet.equatorial_radius.max(planet.polar_radius) + limit_altitude;
+        Exponential {
+            rho0: density_scale * reference_density * (reference_height / scale_height).exp(),
+            inv_scale_height: 1.0 / scale_height,
+            limit_altitude,
+            outer_radius2: outer * outer,
+        }
+    }
+
+    /// Whether `x` may be inside the atmosphere (a necessary condition, no square root).
+    #[inline]
+    pub fn may_be_inside(&self, x: &V3) -> bool {
+        x.norm_squared() < self.outer_radius2
+    }
+
+    /// Density at altitude `h` (Eq. 14) [kg/m³]; zero at or above the limit.
+    #[inline]
+    pub fn density(&self, h: f64) -> f64 {
+        if h < self.limit_altitude {
+            self.rho0 * (-h * self.inv_scale_height).exp()
+        } else {
+            0.0
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mars_density_at_100_km() {
+        let p = Planet::mars();
+        let a = Exponential::new(&p, 0.020, 0.0, 11_100.0, 300e3, 1.0);
+        // NUMERICS §6: 2.4e-6 kg/m³ at 100 km.
+        let rho = a.density(100e3);
+        assert!((rho / 2.4e-6 - 1.0).abs() < 0.02, "{rho}");
+        assert_eq!(a.density(300e3), 0.0);
+    }
+}

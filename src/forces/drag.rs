@@ -1,0 +1,123 @@
+//! Aerodynamic drag on orbiter, probe and tether nodes (paper Eq. 16–19) and its damping
+//! blocks for the corrector (Eq. 7, NUMERICS §3).
+//!
+//! On node i, `F = −k|V|V` with `k = ½ρ(C_d S)_i` and `V = v_m − Ω ẑ × x_m` the velocity
+//! relative to the co-rotating atmosphere, both at the step's mid-point. `(C_d S)_i` lumps the
+//! end body's sphere (Eq. 17–18) and the tether's frontal area `S_i` (diameter × half of each
+//! adjacent element's length, Eq. 19). The damping matrix is `C = k|V|(I + ê êᵀ)`, ê = V/|V|;
+//! the stepper uses it in the per-node iteration mass `M_corr,i = m_i I + c_v C` (NUMERICS §3).
+
+use super::atmosphere::Exponential;
+use crate::V3;
+use crate::planet::Planet;
+
+/// Drag on one node at the mid-point state.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct DragSample {
+    /// Force [N].
+    pub force: V3,
+    /// `k|V|` [kg/s] (0 outside the atmosphere).
+    pub damping: f64,
+    /// Unit relative velocity ê.
+    pub direction: V3,
+}
+
+/// Evaluation counters: a scene that leaves a model out never increments its counter.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Counters {
+    /// Whole-system elastic force evaluations.
+    pub elastic: u64,
+    /// Whole-system gravity force evaluations.
+    pub gravity: u64,
+    /// Whole-system aerodynamic force evaluations.
+    pub aero: u64,
+    /// Node density evaluations (Eq. 14).
+    pub density: u64,
+}
+
+/// An aerodynamic model as the stepper sees it.
+pub trait Aero: Sync {
+    /// Whether the model can produce any force (false: the stepper skips it entirely).
+    const ACTIVE: bool;
+    /// Evaluates drag on every node at mid-point positions `xm` and velocities `vm`; returns
+    /// the number of nodes inside the atmosphere.
+    fn evaluate(
+        &self,
+        xm: &[V3],
+        vm: &[V3],
+        out: &mut [DragSample],
+        counters: &mut Counters,
+    ) -> usize;
+}
+
+/// No atmosphere: no density, no drag, nothing evaluated.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoAero;
+
+impl Aero for NoAero {
+    const ACTIVE: bool = false;
+    #[inline]
+    fn evaluate(&self, _: &[V3], _: &[V3], _: &mut [DragSample], _: &mut Counters) -> usize {
+        0
+    }
+}
+
+/// Exponential atmosphere with quadratic drag on every node.
+#[derive(Debug, Clone)]
+pub struct AtmosphericDrag {
+    /// The density model.
+    pub atmosphere: Exponential,
+    /// Planet (surface shape, rotation).
+    pub planet: Planet,
+    /// Whether the atmosphere co-rotates with the planet.
+    pub rotating: bool,
+    /// `½(C_d S)_i` per node [m²].
+    pub half_cds: Vec<f64>,
+}
+
+impl Aero for AtmosphericDrag {
+    const ACTIVE: bool = true;
+    fn evaluate(
+        &self,
+        xm: &[V3],
+        vm: &[V3],
+        out: &mut [DragSample],
+        counters: &mut Counters,
+    ) -> usize {
+        counters.aero += 1;
+        let mut inside = 0;
+        for i in 0..xm.len() {
+            let x = &xm[i];
+            let s = &mut out[i];
+            if !self.atmosphere.may_be_inside(x) {
+                s.damping = 0.0;
+                s.force = V3::zeros();
+                continue;
+            }
+            let h = self.planet.altitude(x);
+            if h >= self.atmosphere.limit_altitude {
+                s.damping = 0.0;
+                s.force = V3::zeros();
+                continue;
+            }
+            inside += 1;
+            counters.density += 1;
+            let rho = self.atmosphere.density(h);
+            let rel = if self.rotating {
+                vm[i] - self.planet.wind(x)
+            } else {
+                vm[i]
+            };
+            let speed = rel.norm();
+            let c = rho * self.half_cds[i] * speed; // k|V|
+            s.damping = c;
+            s.force = -c * rel;
+            s.direction = if speed > 0.0 {
+                rel / speed
+            } else {
+                V3::zeros()
+            };
+        }
+        inside
+    }
+}

@@ -1,0 +1,155 @@
+//! Tether elements: tension-only Kuhl–Crisfield mid-point Green-strain force (paper Eq. 10–11,
+//! NUMERICS §4).
+//!
+//! For an element between nodes i and j with `d = x_j − x_i`, the Green strain is
+//! `ε = (d·d − l₀²)/(2 l₀²)` and the force on node j over a step is
+//! `−(A₀/l₀)·S·d_m` with `d_m = (d_n + d_{n+1})/2` (node i gets the opposite). The stress `S` is
+//! the slack-safe energy quotient of NUMERICS §4,
+//! `S = (ψ(ε_{n+1}) − ψ(ε_n))/(ε_{n+1} − ε_n)`, `ψ(ε) = (E/2)·max(ε, 0)²`,
+//! which equals Kuhl–Crisfield's strain average `E(ε_n + ε_{n+1})/2` when both ends of the step
+//! are taut. It is evaluated in closed form per sign case, so it never divides by a vanishing
+//! strain increment. The work of this force over a step equals the change of the stored energy
+//! `A₀ l₀ ψ(ε)` exactly, through slack and taut transitions.
+
+use crate::V3;
+
+/// A uniform tether's elastic constants, shared by all its elements.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ElasticTether {
+    /// Unstretched element length l₀ [m].
+    pub element_length: f64,
+    /// Cross-section A₀ [m²].
+    pub area: f64,
+    /// Young's modulus E [Pa].
+    pub youngs_modulus: f64,
+}
+
+impl ElasticTether {
+    /// Green strain of an element vector `d` (NUMERICS §4).
+    #[inline]
+    pub fn strain(&self, d: &V3) -> f64 {
+        let l2 = self.element_length * self.element_length;
+        (d.norm_squared() - l2) / (2.0 * l2)
+    }
+
+    /// Strain energy of one element, `A₀ l₀ ψ(ε)` [J].
+    #[inline]
+    pub fn energy(&self, strain: f64) -> f64 {
+        let e = strain.max(0.0);
+        0.5 * self.youngs_modulus * e * e * self.area * self.element_length
+    }
+
+    /// Slack-safe mid-point stress `S` between the strains at both ends of a step [Pa].
+    #[inline]
+    pub fn step_stress(&self, eps0: f64, eps1: f64) -> f64 {
+        let e = self.youngs_modulus;
+        match (eps0 > 0.0, eps1 > 0.0) {
+            (true, true) => 0.5 * e * (eps0 + eps1),
+            (false, false) => 0.0,
+            // One end slack: ψ is zero there and the quotient has no cancellation, since
+            // |ε₁ − ε₀| ≥ the positive strain.
+            (false, true) => 0.5 * e * eps1 * eps1 / (eps1 - eps0),
+            (true, false) => 0.5 * e * eps0 * eps0 / (eps0 - eps1),
+        }
+    }
+
+    /// Tension-only stress at one configuration, `E·max(ε, 0)` (used for the initial
+    /// acceleration, the reference ODE and the tangent).
+    #[inline]
+    pub fn stress(&self, strain: f64) -> f64 {
+        self.youngs_modulus * strain.max(0.0)
+    }
+
+    /// `A₀/l₀` [m].
+    #[inline]
+    pub fn area_over_length(&self) -> f64 {
+        self.area / self.element_length
+    }
+
+    /// Adds the step's elastic forces to `f`. `d0` and `eps0` are each element's vector and
+    /// strain at the start of the step, `dx` the nodes' position increments over the step.
+    /// Writes each element's end-of-step strain to `eps1`.
+    pub fn add_step_forces(
+        &self,
+        d0: &[V3],
+        eps0: &[f64],
+        dx: &[V3],
+        eps1: &mut [f64],
+        f: &mut [V3],
+    ) {
+        let k = self.area_over_length();
+        for e in 0..d0.len() {
+            let dd = dx[e + 1] - dx[e];
+            let d1 = d0[e] + dd;
+            let s1 = self.strain(&d1);
+            eps1[e] = s1;
+            let s = self.step_stress(eps0[e], s1);
+            if s != 0.0 {
+                let dm = d0[e] + 0.5 * dd;
+                let fj = (k * s) * dm;
+                f[e] += fj;
+                f[e + 1] -= fj;
+            }
+        }
+    }
+
+    /// Adds the elastic forces of one configuration `x` (no step averaging).
+    pub fn add_static_forces(&self, x: &[V3], f: &mut [V3]) {
+        let k = self.area_over_length();
+        for e in 0..x.len().saturating_sub(1) {
+            let d = x[e + 1] - x[e];
+            let s = self.stress(self.strain(&d));
+            if s != 0.0 {
+                let fj = (k * s) * d;
+                f[e] += fj;
+                f[e + 1] -= fj;
+            }
+        }
+    }
+
+    /// Axial stiffness bound of one element at strain ε, `k ≈ (E A₀/l₀)(1 + 3ε)` (NUMERICS §2).
+    pub fn stiffness_bound(&self, strain: f64) -> f64 {
+        self.youngs_modulus * self.area_over_length() * (1.0 + 3.0 * strain.max(0.0))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tether() -> ElasticTether {
+        ElasticTether {
+            element_length: 100.0,
+            area: 1e-6,
+            youngs_modulus: 1e11,
+        }
+    }
+
+    #[test]
+    fn work_equals_energy_change_through_slack() {
+        let t = tether();
+        let cases = [
+            (0.01, 0.02),
+            (0.02, -0.01),
+            (-0.01, 0.005),
+            (-0.02, -0.01),
+            (1e-3, 1e-3),
+        ];
+        for (a, b) in cases {
+            let l = t.element_length;
+            let d0 = V3::new(l * (1.0 + 2.0 * a).sqrt(), 0.0, 0.0);
+            let d1 = V3::new(l * (1.0 + 2.0 * b).sqrt(), 0.0, 0.0);
+            let (e0, e1) = (t.strain(&d0), t.strain(&d1));
+            let mut f = vec![V3::zeros(); 2];
+            let mut eps1 = vec![0.0];
+            let dx = vec![V3::zeros(), d1 - d0];
+            t.add_step_forces(&[d0], &[e0], &dx, &mut eps1, &mut f);
+            let work = f[1].dot(&(d1 - d0));
+            let de = t.energy(e1) - t.energy(e0);
+            assert!(
+                (work + de).abs() <= 1e-12 * de.abs().max(1e-9),
+                "{a} {b}: {work} {de}"
+            );
+        }
+    }
+}

@@ -1,0 +1,31 @@
+//! # aerotether
+//!
+//! A Rust engine for tether aerobraking trade studies: an orbiter and a probe joined by a long,
+//! thin elastic tether dip into Mars's atmosphere, and the probe's drag lowers the apoapse.
+//! The physics is Jokic, Daniel & Longuski (AIAA 2002), with the corrections of `NUMERICS.md`.
+//!
+//! The data flow, one module per arrow:
+//!
+//! ```text
+//! campaign spec ─expand→ run parameters ─build→ scene ─step→ stepper ─observe→ observers
+//!   (campaign)            (campaign::expand)   (scene)      (stepper)         (observe, run)
+//!                ─collect→ one row per run ─batch→ Parquet part files (table)
+//! ```
+//!
+//! Nothing below [`campaign`] knows that campaigns exist: a [`scene::Scene`] runs the same from
+//! `aerotether run`, a campaign worker, a test or a bench, through [`run::run_scene`].
+#![deny(missing_docs)]
+
+pub mod campaign;
+pub mod error;
+pub mod forces;
+pub mod observe;
+pub mod orbit;
+pub mod planet;
+pub mod run;
+pub mod scene;
+pub mod stepper;
+pub mod table;
+
+/// A 3-vector of f64 (positions, velocities, forces; SI units).
+pub type V3 = nalgebra::Vector3<f64>;

@@ -1,0 +1,122 @@
+//! Two-body (Keplerian) osculating elements: from elements to a state and back.
+//!
+//! Used to place the centre of mass at t = 0 and to measure the apoapse and periapse of the
+//! centre of mass at the start and end of a run. The osculating elements use the point-mass μ
+//! only; with J2 they oscillate slightly along the orbit (documented in the README).
+
+use crate::V3;
+
+/// Classical elements of a closed orbit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Elements {
+    /// Periapse radius [m].
+    pub periapse_radius: f64,
+    /// Eccentricity, 0 ≤ e < 1.
+    pub eccentricity: f64,
+    /// Inclination [rad].
+    pub inclination: f64,
+    /// Right ascension of the ascending node [rad].
+    pub raan: f64,
+    /// Argument of periapse [rad].
+    pub arg_periapse: f64,
+    /// True anomaly [rad].
+    pub true_anomaly: f64,
+}
+
+impl Elements {
+    /// Position and velocity in the planet-centred inertial frame.
+    pub fn to_state(&self, gm: f64) -> (V3, V3) {
+        let e = self.eccentricity;
+        let p = self.periapse_radius * (1.0 + e); // semi-latus rectum
+        let nu = self.true_anomaly;
+        let r = p / (1.0 + e * nu.cos());
+        let r_pf = V3::new(r * nu.cos(), r * nu.sin(), 0.0);
+        let k = (gm / p).sqrt();
+        let v_pf = V3::new(-k * nu.sin(), k * (e + nu.cos()), 0.0);
+        let rot = perifocal_to_inertial(self.raan, self.inclination, self.arg_periapse);
+        (rot * r_pf, rot * v_pf)
+    }
+
+    /// Orbital period of the osculating ellipse [s].
+    pub fn period(&self, gm: f64) -> f64 {
+        let a = self.periapse_radius / (1.0 - self.eccentricity);
+        std::f64::consts::TAU * (a * a * a / gm).sqrt()
+    }
+}
+
+fn perifocal_to_inertial(raan: f64, inc: f64, argp: f64) -> nalgebra::Matrix3<f64> {
+    let (so, co) = raan.sin_cos();
+    let (si, ci) = inc.sin_cos();
+    let (sw, cw) = argp.sin_cos();
+    nalgebra::Matrix3::new(
+        co * cw - so * sw * ci,
+        -co * sw - so * cw * ci,
+        so * si,
+        so * cw + co * sw * ci,
+        -so * sw + co * cw * ci,
+        -co * si,
+        sw * si,
+        cw * si,
+        ci,
+    )
+}
+
+/// Apoapse and periapse radii of the osculating orbit through `(r, v)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Apsides {
+    /// Apoapse radius [m] (infinite for an open orbit).
+    pub apoapse_radius: f64,
+    /// Periapse radius [m].
+    pub periapse_radius: f64,
+    /// Eccentricity.
+    pub eccentricity: f64,
+    /// Semi-major axis [m] (negative for a hyperbola).
+    pub semi_major_axis: f64,
+}
+
+/// Osculating apsides of a state (`r`, `v`) about a point mass `gm`.
+pub fn apsides(gm: f64, r: &V3, v: &V3) -> Apsides {
+    let rn = r.norm();
+    let energy = 0.5 * v.norm_squared() - gm / rn;
+    let a = -gm / (2.0 * energy);
+    let h = r.cross(v);
+    let e_vec = v.cross(&h) / gm - r / rn;
+    let e = e_vec.norm();
+    // p = h²/μ is accurate for near-circular orbits where a(1 − e) loses digits.
+    let p = h.norm_squared() / gm;
+    let rp = p / (1.0 + e);
+    let ra = if e < 1.0 {
+        p / (1.0 - e)
+    } else {
+        f64::INFINITY
+    };
+    Apsides {
+        apoapse_radius: ra,
+        periapse_radius: rp,
+        eccentricity: e,
+        semi_major_axis: a,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip_elements() {
+        let el = Elements {
+            periapse_radius: 3.597e6,
+            eccentricity: 0.5,
+            inclination: 0.7,
+            raan: 0.3,
+            arg_periapse: 1.1,
+            true_anomaly: 2.0,
+        };
+        let gm = 4.282837e13;
+        let (r, v) = el.to_state(gm);
+        let ap = apsides(gm, &r, &v);
+        assert!((ap.periapse_radius - 3.597e6).abs() < 1e-6);
+        assert!((ap.apoapse_radius - 3.0 * 3.597e6).abs() < 1e-5);
+        assert!((ap.eccentricity - 0.5).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,288 @@
+//! What is simulated: the scene spec (TOML + validation), the tether's geometry and lumped
+//! masses, and the initial state from orbital elements.
+//!
+//! [`Scene::build`] turns a validated [`SceneSpec`] into the arrays the stepper needs. It is the
+//! only place where presets, defaults and derived quantities (node masses, lumped drag areas,
+//! automatic step) are resolved, so that a scene run from the command line, a campaign worker,
+//! a test or a bench is the same scene.
+
+pub mod paths;
+pub mod spec;
+
+pub use spec::SceneSpec;
+
+use crate::V3;
+use crate::error::SpecError;
+use crate::forces::atmosphere::Exponential;
+use crate::forces::drag::AtmosphericDrag;
+use crate::forces::elastic::ElasticTether;
+use crate::orbit::Elements;
+use crate::planet::Planet;
+use crate::stepper::params::GenAlphaParams;
+use spec::{AtmosphereModel, GravityModel, InitialRotation, StartPoint, StepperMode};
+
+/// Spectra 2000 (paper Table 1; strain limit 3 %).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Material {
+    /// Young's modulus [Pa].
+    pub youngs_modulus: f64,
+    /// Density [kg/m³].
+    pub density: f64,
+    /// Tensile strength [Pa].
+    pub tensile_strength: f64,
+    /// Strain limit (dimensionless).
+    pub strain_limit: f64,
+}
+
+impl Material {
+    /// Spectra 2000: E = 124 GPa, 970 kg/m³, 3.5 GPa, 3 %.
+    pub fn spectra_2000() -> Self {
+        Material {
+            youngs_modulus: 124e9,
+            density: 970.0,
+            tensile_strength: 3.5e9,
+            strain_limit: 0.03,
+        }
+    }
+}
+
+/// The gravity model a scene was built with (resolved once per run, outside the step loop).
+#[derive(Debug, Clone, Copy)]
+pub enum GravityChoice {
+    /// Central point mass.
+    PointMass(crate::forces::gravity::PointMass),
+    /// Point mass + J2.
+    J2(crate::forces::gravity::J2),
+}
+
+/// A built scene: everything a run needs, in SI units.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// Name from the spec.
+    pub name: String,
+    /// The planet.
+    pub planet: Planet,
+    /// Gravity model.
+    pub gravity: GravityChoice,
+    /// Drag model, `None` when the scene has no atmosphere.
+    pub drag: Option<AtmosphericDrag>,
+    /// Elastic constants of the tether elements.
+    pub tether: ElasticTether,
+    /// Material limits.
+    pub material: Material,
+    /// Tether mass [kg] (0 for a massless tether).
+    pub tether_mass: f64,
+    /// Lumped node masses [kg], node 0 = orbiter, node N = probe.
+    pub masses: Vec<f64>,
+    /// Initial node positions [m].
+    pub x0: Vec<V3>,
+    /// Initial node velocities [m/s].
+    pub v0: Vec<V3>,
+    /// Stepper mode.
+    pub mode: StepperMode,
+    /// Generalized-α parameters.
+    pub params: GenAlphaParams,
+    /// Step [s].
+    pub dt: f64,
+    /// Number of steps.
+    pub steps: u64,
+    /// Upper bound on the highest axial angular frequency [rad/s] (NUMERICS §2).
+    pub omega_max: f64,
+    /// Corrector tolerance.
+    pub tolerance: f64,
+    /// Corrector iteration cap.
+    pub max_iterations: u32,
+    /// Convergence-test floor [m].
+    pub position_floor: f64,
+    /// Radius orbit altitudes are measured from [m].
+    pub altitude_reference_radius: f64,
+    /// Time after the last atmosphere exit still counted as the pass [s].
+    pub post_pass_time: f64,
+    /// Energy-growth guard (fraction of the internal energy scale); ≤ 0 disables it.
+    pub energy_growth_limit: f64,
+    /// Steps between energy evaluations.
+    pub energy_every: u32,
+    /// Time-series sampling interval in steps (0 = none).
+    pub timeseries_every: u32,
+    /// Initial osculating period of the centre of mass [s].
+    pub period: f64,
+}
+
+impl Scene {
+    /// Builds the scene arrays from a validated spec.
+    pub fn build(spec: &SceneSpec) -> Result<Scene, SpecError> {
+        spec.validate()?;
+        let planet = spec.planet();
+        let gravity = match spec.gravity.model {
+            GravityModel::PointMass => {
+                GravityChoice::PointMass(crate::forces::gravity::PointMass { gm: planet.gm })
+            }
+            GravityModel::J2 => GravityChoice::J2(crate::forces::gravity::J2::new(&planet)),
+        };
+
+        let mut material = Material::spectra_2000();
+        let t = &spec.tether;
+        if let Some(v) = t.youngs_modulus_pa {
+            material.youngs_modulus = v;
+        }
+        if let Some(v) = t.density_kg_per_m3 {
+            material.density = v;
+        }
+        if let Some(v) = t.tensile_strength_pa {
+            material.tensile_strength = v;
+        }
+        if let Some(v) = t.strain_limit {
+            material.strain_limit = v;
+        }
+
+        let n = t.segments as usize;
+        let l0 = t.length_m / n as f64;
+        let area = std::f64::consts::PI * 0.25 * t.diameter_m * t.diameter_m;
+        let tether = ElasticTether {
+            element_length: l0,
+            area,
+            youngs_modulus: material.youngs_modulus,
+        };
+        let tether_mass = if t.massless {
+            0.0
+        } else {
+            material.density * area * t.length_m
+        };
+        let element_mass = tether_mass / n as f64;
+        let mut masses = vec![element_mass; n + 1];
+        masses[0] = 0.5 * element_mass + spec.orbiter.mass_kg;
+        masses[n] = 0.5 * element_mass + spec.probe.mass_kg;
+
+        let drag = match spec.atmosphere.model {
+            AtmosphereModel::None => None,
+            AtmosphereModel::Exponential => {
+                let a = &spec.atmosphere;
+                let atmosphere = Exponential::new(
+                    &planet,
+                    a.reference_density_kg_per_m3,
+                    a.reference_height_m,
+                    a.scale_height_m,
+                    a.limit_altitude_m,
+                    a.density_scale,
+                );
+                // Eq. 19: diameter × half of each adjacent element; ends also carry the body.
+                let tether_cds = t.drag_coefficient * t.diameter_m * l0;
+                let mut half_cds = vec![0.5 * tether_cds; n + 1];
+                half_cds[0] = 0.5
+                    * (0.5 * tether_cds
+                        + spec.orbiter.drag_coefficient * spec.orbiter.frontal_area_m2);
+                half_cds[n] = 0.5
+                    * (0.5 * tether_cds + spec.probe.drag_coefficient * spec.probe.frontal_area_m2);
+                Some(AtmosphericDrag {
+                    atmosphere,
+                    planet,
+                    rotating: a.rotating,
+                    half_cds,
+                })
+            }
+        };
+
+        // Initial state: centre of mass on the osculating orbit, tether along the local vertical.
+        let o = &spec.orbit;
+        let r_ref = spec.altitude_reference_radius(&planet);
+        let nu = match o.start {
+            StartPoint::Periapse => 0.0,
+            StartPoint::Apoapse => std::f64::consts::PI,
+            StartPoint::TrueAnomaly => o.true_anomaly_deg.unwrap_or(0.0).to_radians(),
+        };
+        let elements = Elements {
+            periapse_radius: r_ref + o.periapse_altitude_m,
+            eccentricity: o.eccentricity,
+            inclination: o.inclination_deg.to_radians(),
+            raan: o.raan_deg.to_radians(),
+            arg_periapse: o.arg_periapse_deg.to_radians(),
+            true_anomaly: nu,
+        };
+        let (rc, vc) = elements.to_state(planet.gm);
+        let up = rc.normalize();
+        let total_mass: f64 = masses.iter().sum();
+        let s_c = masses
+            .iter()
+            .enumerate()
+            .map(|(i, m)| m * i as f64 * l0)
+            .sum::<f64>()
+            / total_mass;
+        let x0: Vec<V3> = (0..=n).map(|i| rc + (s_c - i as f64 * l0) * up).collect();
+        let omega = match o.rotation {
+            InitialRotation::None => V3::zeros(),
+            InitialRotation::OrbitRate => rc.cross(&vc) / rc.norm_squared(),
+        };
+        let v0: Vec<V3> = x0.iter().map(|x| vc + omega.cross(&(x - rc))).collect();
+
+        let period = elements.period(planet.gm);
+        let duration = spec
+            .run
+            .duration_s
+            .unwrap_or_else(|| spec.run.duration_orbits.unwrap_or(1.0) * period);
+
+        // ω_max² ≤ max_i Σ_e 2 k_e / m_i (Gershgorin, NUMERICS §2).
+        let k = tether.stiffness_bound(spec.integrator.dt_design_strain);
+        let omega_max = (0..=n)
+            .map(|i| {
+                let elements_at_node = if n == 0 || i == 0 || i == n { 1.0 } else { 2.0 };
+                2.0 * k * elements_at_node / masses[i]
+            })
+            .fold(0.0f64, f64::max)
+            .sqrt();
+        let dt_wanted = spec
+            .integrator
+            .dt_s
+            .unwrap_or(spec.integrator.dt_safety * std::f64::consts::SQRT_2 / omega_max);
+        let steps = (duration / dt_wanted).ceil().max(1.0);
+        if steps > 1e12 {
+            return Err(SpecError::new(
+                "integrator.dt_s",
+                dt_wanted,
+                format!("a step giving at most 1e12 steps over {duration} s"),
+            ));
+        }
+        let dt = duration / steps;
+
+        Ok(Scene {
+            name: spec.name.clone(),
+            planet,
+            gravity,
+            drag,
+            tether,
+            material,
+            tether_mass,
+            masses,
+            x0,
+            v0,
+            mode: spec.integrator.mode,
+            params: GenAlphaParams::midpoint(spec.integrator.rho_b),
+            dt,
+            steps: steps as u64,
+            omega_max,
+            tolerance: spec.integrator.tolerance,
+            max_iterations: spec.integrator.max_iterations,
+            position_floor: spec.integrator.position_floor_m,
+            altitude_reference_radius: r_ref,
+            post_pass_time: spec.run.post_pass_time_s,
+            energy_growth_limit: spec.run.energy_growth_limit,
+            energy_every: spec.run.energy_every,
+            timeseries_every: spec.output.timeseries_every,
+            period,
+        })
+    }
+
+    /// Number of nodes (segments + 1).
+    pub fn nodes(&self) -> usize {
+        self.masses.len()
+    }
+
+    /// Number of elements (segments).
+    pub fn elements(&self) -> usize {
+        self.masses.len() - 1
+    }
+
+    /// Simulated duration [s].
+    pub fn duration(&self) -> f64 {
+        self.dt * self.steps as f64
+    }
+}

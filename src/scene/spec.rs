@@ -1,0 +1,646 @@
+//! The scene file: what a run simulates, as written in TOML, and its validation.
+//!
+//! Every key carries its unit in its name (`length_m`, `inclination_deg`). Unknown keys are
+//! errors. [`SceneSpec::validate`] checks physical ranges and names the offending key path, the
+//! value and what is allowed; it runs before any simulation starts.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::SpecError;
+
+/// A whole scene: planet, models, bodies, tether, orbit, integrator and what to record.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneSpec {
+    /// Free-form name, copied to the outputs.
+    #[serde(default)]
+    pub name: String,
+    /// The central body.
+    #[serde(default)]
+    pub planet: PlanetSpec,
+    /// Gravity model.
+    #[serde(default)]
+    pub gravity: GravitySpec,
+    /// Atmosphere model (none by default).
+    #[serde(default)]
+    pub atmosphere: AtmosphereSpec,
+    /// The upper end mass.
+    pub orbiter: BodySpec,
+    /// The lower end mass.
+    pub probe: BodySpec,
+    /// The tether between them.
+    pub tether: TetherSpec,
+    /// Initial orbit of the centre of mass and initial tether attitude.
+    pub orbit: OrbitSpec,
+    /// Stepper settings.
+    #[serde(default)]
+    pub integrator: IntegratorSpec,
+    /// Duration and guards.
+    pub run: RunSpec,
+    /// Optional outputs.
+    #[serde(default)]
+    pub output: OutputSpec,
+}
+
+/// Planet constants; every value defaults to the preset's.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanetSpec {
+    /// Preset the other keys override: `"mars"`.
+    #[serde(default = "default_preset")]
+    pub preset: String,
+    /// Gravitational parameter [m³/s²].
+    pub gm_m3_per_s2: Option<f64>,
+    /// Equatorial radius of the surface ellipsoid [m].
+    pub equatorial_radius_m: Option<f64>,
+    /// Polar radius of the surface ellipsoid [m].
+    pub polar_radius_m: Option<f64>,
+    /// J2 coefficient.
+    pub j2: Option<f64>,
+    /// Reference radius of the J2 term [m] (defaults to the equatorial radius).
+    pub j2_reference_radius_m: Option<f64>,
+    /// Rotation rate about +z [rad/s].
+    pub rotation_rate_rad_per_s: Option<f64>,
+}
+
+fn default_preset() -> String {
+    "mars".into()
+}
+
+impl Default for PlanetSpec {
+    fn default() -> Self {
+        PlanetSpec {
+            preset: default_preset(),
+            gm_m3_per_s2: None,
+            equatorial_radius_m: None,
+            polar_radius_m: None,
+            j2: None,
+            j2_reference_radius_m: None,
+            rotation_rate_rad_per_s: None,
+        }
+    }
+}
+
+/// Which gravity model the scene includes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GravityModel {
+    /// Central point mass.
+    PointMass,
+    /// Point mass plus the J2 zonal term (Eq. 12 with k = 2).
+    J2,
+}
+
+/// Gravity section.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GravitySpec {
+    /// `"point-mass"` or `"j2"`.
+    #[serde(default = "default_gravity")]
+    pub model: GravityModel,
+}
+
+fn default_gravity() -> GravityModel {
+    GravityModel::J2
+}
+
+impl Default for GravitySpec {
+    fn default() -> Self {
+        GravitySpec {
+            model: default_gravity(),
+        }
+    }
+}
+
+/// Which atmosphere model the scene includes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum AtmosphereModel {
+    /// No atmosphere: no density is ever evaluated and there is no drag.
+    None,
+    /// Exponential density over the oblate surface (Eq. 14–15).
+    Exponential,
+}
+
+/// Atmosphere section (NUMERICS §6 defaults).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AtmosphereSpec {
+    /// `"none"` or `"exponential"`.
+    #[serde(default = "default_atmosphere")]
+    pub model: AtmosphereModel,
+    /// ρ_ref of Eq. 14 [kg/m³].
+    #[serde(default = "default_rho_ref")]
+    pub reference_density_kg_per_m3: f64,
+    /// H_r of Eq. 14 [m].
+    #[serde(default)]
+    pub reference_height_m: f64,
+    /// H of Eq. 14 [m].
+    #[serde(default = "default_scale_height")]
+    pub scale_height_m: f64,
+    /// Above this altitude the density is zero and nothing is evaluated [m].
+    #[serde(default = "default_limit")]
+    pub limit_altitude_m: f64,
+    /// Multiplier on the density (a dispersion knob; 1 = nominal).
+    #[serde(default = "one")]
+    pub density_scale: f64,
+    /// Whether the atmosphere co-rotates with the planet.
+    #[serde(default = "yes")]
+    pub rotating: bool,
+}
+
+fn default_atmosphere() -> AtmosphereModel {
+    AtmosphereModel::None
+}
+fn default_rho_ref() -> f64 {
+    0.020
+}
+fn default_scale_height() -> f64 {
+    11_100.0
+}
+fn default_limit() -> f64 {
+    300_000.0
+}
+fn one() -> f64 {
+    1.0
+}
+fn yes() -> bool {
+    true
+}
+
+impl Default for AtmosphereSpec {
+    fn default() -> Self {
+        AtmosphereSpec {
+            model: default_atmosphere(),
+            reference_density_kg_per_m3: default_rho_ref(),
+            reference_height_m: 0.0,
+            scale_height_m: default_scale_height(),
+            limit_altitude_m: default_limit(),
+            density_scale: 1.0,
+            rotating: true,
+        }
+    }
+}
+
+/// A point mass at one end of the tether, a sphere for drag (Eq. 17–18).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodySpec {
+    /// Mass [kg].
+    pub mass_kg: f64,
+    /// Drag coefficient C_d.
+    #[serde(default)]
+    pub drag_coefficient: f64,
+    /// Frontal area S [m²].
+    #[serde(default)]
+    pub frontal_area_m2: f64,
+}
+
+/// How the tether's own drag is lumped to its nodes (Eq. 19).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TetherDragModel {
+    /// The paper's lumped area: diameter × half of each adjacent element, any orientation.
+    Lumped,
+}
+
+/// The tether: material, geometry and discretisation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TetherSpec {
+    /// Unstretched length [m].
+    pub length_m: f64,
+    /// Diameter [m].
+    pub diameter_m: f64,
+    /// Number of elastic segments N ≥ 1 (N + 1 nodes).
+    #[serde(default = "one_u32")]
+    pub segments: u32,
+    /// A massless tether: no node masses from the tether (requires `segments = 1`).
+    #[serde(default)]
+    pub massless: bool,
+    /// Material preset: `"spectra-2000"`.
+    #[serde(default = "default_material")]
+    pub material: String,
+    /// Young's modulus override [Pa].
+    pub youngs_modulus_pa: Option<f64>,
+    /// Density override [kg/m³].
+    pub density_kg_per_m3: Option<f64>,
+    /// Tensile strength override [Pa].
+    pub tensile_strength_pa: Option<f64>,
+    /// Strain limit override (dimensionless).
+    pub strain_limit: Option<f64>,
+    /// Drag coefficient of the tether C_dt.
+    #[serde(default)]
+    pub drag_coefficient: f64,
+    /// Tether drag lumping: `"lumped"`.
+    #[serde(default = "default_tether_drag")]
+    pub drag_model: TetherDragModel,
+}
+
+fn one_u32() -> u32 {
+    1
+}
+fn default_material() -> String {
+    "spectra-2000".into()
+}
+fn default_tether_drag() -> TetherDragModel {
+    TetherDragModel::Lumped
+}
+
+/// Where on the orbit the run starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StartPoint {
+    /// True anomaly 0.
+    Periapse,
+    /// True anomaly 180°.
+    Apoapse,
+    /// The true anomaly given by `true_anomaly_deg`.
+    TrueAnomaly,
+}
+
+/// Initial rotation of the straight tether.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum InitialRotation {
+    /// Every node moves with the centre of mass.
+    None,
+    /// Rigid rotation at the orbit's instantaneous angular rate.
+    OrbitRate,
+}
+
+/// Osculating orbit of the centre of mass at t = 0, and the tether's attitude.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OrbitSpec {
+    /// Periapse altitude above `altitude_reference_radius_m` [m].
+    pub periapse_altitude_m: f64,
+    /// Eccentricity, 0 ≤ e < 1.
+    pub eccentricity: f64,
+    /// Inclination [deg].
+    #[serde(default)]
+    pub inclination_deg: f64,
+    /// Right ascension of the ascending node [deg].
+    #[serde(default)]
+    pub raan_deg: f64,
+    /// Argument of periapse [deg].
+    #[serde(default)]
+    pub arg_periapse_deg: f64,
+    /// `"periapse"`, `"apoapse"` or `"true-anomaly"`.
+    #[serde(default = "default_start")]
+    pub start: StartPoint,
+    /// True anomaly at t = 0 when `start = "true-anomaly"` [deg].
+    pub true_anomaly_deg: Option<f64>,
+    /// Radius that altitudes of the orbit (input and output) are measured from [m];
+    /// defaults to the planet's equatorial radius.
+    pub altitude_reference_radius_m: Option<f64>,
+    /// `"none"` or `"orbit-rate"`.
+    #[serde(default = "default_rotation")]
+    pub rotation: InitialRotation,
+}
+
+fn default_start() -> StartPoint {
+    StartPoint::Periapse
+}
+fn default_rotation() -> InitialRotation {
+    InitialRotation::None
+}
+
+/// Which corrector the generalized-α stepper runs (NUMERICS §2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StepperMode {
+    /// Elastic and gravity forces once per step, only drag iterated (Hulbert–Chung explicit).
+    OnePass,
+    /// Every force iterated to the tolerance (the paper's multi-corrector).
+    Converged,
+}
+
+impl StepperMode {
+    /// The name used in files and tables.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            StepperMode::OnePass => "one-pass",
+            StepperMode::Converged => "converged",
+        }
+    }
+}
+
+/// Stepper settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct IntegratorSpec {
+    /// `"one-pass"` or `"converged"`.
+    #[serde(default = "default_mode")]
+    pub mode: StepperMode,
+    /// Spectral radius ρ_b ∈ [0, 1] (NUMERICS §1).
+    #[serde(default = "default_rho_b")]
+    pub rho_b: f64,
+    /// Fixed step [s]; when absent the step is automatic (Eq. 9 with `dt_safety`).
+    pub dt_s: Option<f64>,
+    /// Safety factor c of the automatic step `dt = c·√2/ω_max`, 0 < c.
+    #[serde(default = "default_safety")]
+    pub dt_safety: f64,
+    /// Strain assumed in the stiffness bound `k ≈ (E A/l)(1 + 3ε)` of the automatic step.
+    #[serde(default = "default_design_strain")]
+    pub dt_design_strain: f64,
+    /// Relative convergence tolerance of the corrector (Eq. 8 as a norm).
+    #[serde(default = "default_tol")]
+    pub tolerance: f64,
+    /// Corrector iteration cap; a step that needs more ends the run (`corrector_failed`).
+    #[serde(default = "default_max_iter")]
+    pub max_iterations: u32,
+    /// Floor of the convergence test's scale [m].
+    #[serde(default = "default_floor")]
+    pub position_floor_m: f64,
+}
+
+fn default_mode() -> StepperMode {
+    StepperMode::OnePass
+}
+fn default_rho_b() -> f64 {
+    0.9
+}
+fn default_safety() -> f64 {
+    0.9
+}
+fn default_design_strain() -> f64 {
+    0.03
+}
+fn default_tol() -> f64 {
+    1e-10
+}
+fn default_max_iter() -> u32 {
+    50
+}
+fn default_floor() -> f64 {
+    1e-9
+}
+
+impl Default for IntegratorSpec {
+    fn default() -> Self {
+        IntegratorSpec {
+            mode: default_mode(),
+            rho_b: default_rho_b(),
+            dt_s: None,
+            dt_safety: default_safety(),
+            dt_design_strain: default_design_strain(),
+            tolerance: default_tol(),
+            max_iterations: default_max_iter(),
+            position_floor_m: default_floor(),
+        }
+    }
+}
+
+/// Duration, pass window and guards.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSpec {
+    /// Simulated time [s] (exclusive with `duration_orbits`).
+    pub duration_s: Option<f64>,
+    /// Simulated time in initial osculating periods (exclusive with `duration_s`).
+    pub duration_orbits: Option<f64>,
+    /// The atmospheric pass lasts while any node is below the atmosphere limit, plus this [s].
+    #[serde(default)]
+    pub post_pass_time_s: f64,
+    /// Guard: in a phase without drag, mechanical energy may not rise above its value at the
+    /// start of the phase by more than this fraction of the system's internal energy scale
+    /// (`energy_growth`); ≤ 0 disables the guard.
+    #[serde(default = "default_energy_guard")]
+    pub energy_growth_limit: f64,
+    /// Steps between energy evaluations (energy observer and guard); 0 turns both off.
+    #[serde(default = "default_energy_every")]
+    pub energy_every: u32,
+}
+
+fn default_energy_guard() -> f64 {
+    1.0
+}
+fn default_energy_every() -> u32 {
+    16
+}
+
+/// What to record besides the summary.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSpec {
+    /// Record a time series every `timeseries_every` steps (0 = none).
+    #[serde(default)]
+    pub timeseries_every: u32,
+}
+
+impl SceneSpec {
+    /// Parses a scene from TOML text. Unknown keys and wrong types are errors naming the key.
+    pub fn from_toml_str(text: &str) -> Result<Self, SpecError> {
+        let spec: SceneSpec = toml::from_str(text).map_err(|e| SpecError::parse(e.to_string()))?;
+        spec.validate()?;
+        Ok(spec)
+    }
+
+    /// Parses a scene from a TOML value (used by campaign expansion).
+    pub fn from_toml_value(value: toml::Value) -> Result<Self, SpecError> {
+        let spec: SceneSpec = value
+            .try_into()
+            .map_err(|e: toml::de::Error| SpecError::parse(e.to_string()))?;
+        spec.validate()?;
+        Ok(spec)
+    }
+
+    /// Reads and validates a scene file.
+    pub fn from_file(path: &std::path::Path) -> Result<Self, SpecError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| SpecError::io(format!("cannot read {}: {e}", path.display())))?;
+        Self::from_toml_str(&text).map_err(|e| e.in_file(path))
+    }
+
+    /// Checks every physical range; the error names the key path, value and allowed range.
+    pub fn validate(&self) -> Result<(), SpecError> {
+        use crate::error::check;
+        let p = &self.planet;
+        if p.preset != "mars" {
+            return Err(SpecError::new("planet.preset", &p.preset, "\"mars\""));
+        }
+        check::opt_positive("planet.gm_m3_per_s2", p.gm_m3_per_s2)?;
+        check::opt_positive("planet.equatorial_radius_m", p.equatorial_radius_m)?;
+        check::opt_positive("planet.polar_radius_m", p.polar_radius_m)?;
+        check::opt_positive("planet.j2_reference_radius_m", p.j2_reference_radius_m)?;
+        check::opt_finite("planet.j2", p.j2)?;
+        check::opt_finite("planet.rotation_rate_rad_per_s", p.rotation_rate_rad_per_s)?;
+
+        let a = &self.atmosphere;
+        check::positive(
+            "atmosphere.reference_density_kg_per_m3",
+            a.reference_density_kg_per_m3,
+        )?;
+        check::finite("atmosphere.reference_height_m", a.reference_height_m)?;
+        check::positive("atmosphere.scale_height_m", a.scale_height_m)?;
+        check::positive("atmosphere.limit_altitude_m", a.limit_altitude_m)?;
+        check::non_negative("atmosphere.density_scale", a.density_scale)?;
+
+        for (name, b) in [("orbiter", &self.orbiter), ("probe", &self.probe)] {
+            check::positive(&format!("{name}.mass_kg"), b.mass_kg)?;
+            check::non_negative(&format!("{name}.drag_coefficient"), b.drag_coefficient)?;
+            check::non_negative(&format!("{name}.frontal_area_m2"), b.frontal_area_m2)?;
+        }
+
+        let t = &self.tether;
+        check::positive("tether.length_m", t.length_m)?;
+        check::positive("tether.diameter_m", t.diameter_m)?;
+        if t.segments == 0 || t.segments > 100_000 {
+            return Err(SpecError::new(
+                "tether.segments",
+                t.segments,
+                "an integer from 1 to 100000",
+            ));
+        }
+        if t.massless && t.segments != 1 {
+            return Err(SpecError::new(
+                "tether.segments",
+                t.segments,
+                "1 when tether.massless = true (a massless tether has no interior nodes)",
+            ));
+        }
+        if t.material != "spectra-2000" {
+            return Err(SpecError::new(
+                "tether.material",
+                &t.material,
+                "\"spectra-2000\"",
+            ));
+        }
+        check::opt_positive("tether.youngs_modulus_pa", t.youngs_modulus_pa)?;
+        check::opt_positive("tether.density_kg_per_m3", t.density_kg_per_m3)?;
+        check::opt_positive("tether.tensile_strength_pa", t.tensile_strength_pa)?;
+        check::opt_positive("tether.strain_limit", t.strain_limit)?;
+        check::non_negative("tether.drag_coefficient", t.drag_coefficient)?;
+
+        let o = &self.orbit;
+        check::finite("orbit.periapse_altitude_m", o.periapse_altitude_m)?;
+        if !(o.eccentricity >= 0.0 && o.eccentricity < 1.0) {
+            return Err(SpecError::new(
+                "orbit.eccentricity",
+                o.eccentricity,
+                "0 <= e < 1 (closed orbits)",
+            ));
+        }
+        check::finite("orbit.inclination_deg", o.inclination_deg)?;
+        check::finite("orbit.raan_deg", o.raan_deg)?;
+        check::finite("orbit.arg_periapse_deg", o.arg_periapse_deg)?;
+        check::opt_positive(
+            "orbit.altitude_reference_radius_m",
+            o.altitude_reference_radius_m,
+        )?;
+        match (o.start, o.true_anomaly_deg) {
+            (StartPoint::TrueAnomaly, None) => {
+                return Err(SpecError::new(
+                    "orbit.true_anomaly_deg",
+                    "(missing)",
+                    "a finite angle in degrees when orbit.start = \"true-anomaly\"",
+                ));
+            }
+            (StartPoint::TrueAnomaly, Some(nu)) => check::finite("orbit.true_anomaly_deg", nu)?,
+            (_, Some(nu)) => {
+                return Err(SpecError::new(
+                    "orbit.true_anomaly_deg",
+                    nu,
+                    "absent unless orbit.start = \"true-anomaly\"",
+                ));
+            }
+            _ => {}
+        }
+        let planet = self.planet();
+        let r_ref = self.altitude_reference_radius(&planet);
+        let r_p = r_ref + o.periapse_altitude_m;
+        if r_p <= planet.polar_radius.min(planet.equatorial_radius) {
+            return Err(SpecError::new(
+                "orbit.periapse_altitude_m",
+                o.periapse_altitude_m,
+                format!(
+                    "an altitude above the surface (periapse radius {r_p:.0} m is inside the planet)"
+                ),
+            ));
+        }
+
+        let i = &self.integrator;
+        if !(0.0..=1.0).contains(&i.rho_b) {
+            return Err(SpecError::new(
+                "integrator.rho_b",
+                i.rho_b,
+                "a number in [0, 1]",
+            ));
+        }
+        check::opt_positive("integrator.dt_s", i.dt_s)?;
+        check::positive("integrator.dt_safety", i.dt_safety)?;
+        check::non_negative("integrator.dt_design_strain", i.dt_design_strain)?;
+        if !(i.tolerance > 0.0 && i.tolerance < 1.0) {
+            return Err(SpecError::new(
+                "integrator.tolerance",
+                i.tolerance,
+                "0 < tol < 1",
+            ));
+        }
+        if i.max_iterations == 0 {
+            return Err(SpecError::new(
+                "integrator.max_iterations",
+                0,
+                "an integer >= 1",
+            ));
+        }
+        check::positive("integrator.position_floor_m", i.position_floor_m)?;
+
+        let r = &self.run;
+        match (r.duration_s, r.duration_orbits) {
+            (Some(d), None) => check::positive("run.duration_s", d)?,
+            (None, Some(d)) => check::positive("run.duration_orbits", d)?,
+            (Some(_), Some(_)) => {
+                return Err(SpecError::new(
+                    "run.duration_orbits",
+                    "(both given)",
+                    "exactly one of run.duration_s and run.duration_orbits",
+                ));
+            }
+            (None, None) => {
+                return Err(SpecError::new(
+                    "run.duration_s",
+                    "(missing)",
+                    "exactly one of run.duration_s and run.duration_orbits",
+                ));
+            }
+        }
+        check::non_negative("run.post_pass_time_s", r.post_pass_time_s)?;
+        check::finite("run.energy_growth_limit", r.energy_growth_limit)?;
+        Ok(())
+    }
+
+    /// The planet with the spec's overrides applied to the preset.
+    pub fn planet(&self) -> crate::planet::Planet {
+        let mut p = crate::planet::Planet::mars();
+        let s = &self.planet;
+        if let Some(v) = s.gm_m3_per_s2 {
+            p.gm = v;
+        }
+        if let Some(v) = s.equatorial_radius_m {
+            p.equatorial_radius = v;
+            p.j2_reference_radius = v;
+        }
+        if let Some(v) = s.polar_radius_m {
+            p.polar_radius = v;
+        }
+        if let Some(v) = s.j2 {
+            p.j2 = v;
+        }
+        if let Some(v) = s.j2_reference_radius_m {
+            p.j2_reference_radius = v;
+        }
+        if let Some(v) = s.rotation_rate_rad_per_s {
+            p.rotation_rate = v;
+        }
+        p
+    }
+
+    /// Radius that orbit altitudes are measured from [m].
+    pub fn altitude_reference_radius(&self, planet: &crate::planet::Planet) -> f64 {
+        self.orbit
+            .altitude_reference_radius_m
+            .unwrap_or(planet.equatorial_radius)
+    }
+}

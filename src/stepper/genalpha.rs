@@ -1,0 +1,387 @@
+//! The shared generalized-α stepper with α_f = 1/2 (paper Eq. 1–8, NUMERICS §2–3).
+//!
+//! One step from `(x_n, v_n, a_n)`:
+//!
+//! ```text
+//! predictor   Δx* = dt·v_n,  v* = v_n,  a⁽⁰⁾ = a_n                         (Eq. 1–2)
+//! corrector   x_m = x_n + Δx⁽ᵏ⁾/2,  v_m = (v_n + v⁽ᵏ⁾)/2
+//!             F = −F_int(x_n, x⁽ᵏ⁾) + F_grav(x_n, x⁽ᵏ⁾) + F_aero(x_m, v_m)
+//!             R = F − M[(1 − α_m)a⁽ᵏ⁾ + α_m a_n]
+//!             a⁽ᵏ⁺¹⁾ = a⁽ᵏ⁾ + [(1 − α_m) M_corr]⁻¹ R                         (Eq. 6–7, residual form)
+//!             Δx⁽ᵏ⁺¹⁾ = dt·v_n + dt²[(1/2 − β)a_n + β a⁽ᵏ⁺¹⁾]                   (Eq. 4b)
+//!             v⁽ᵏ⁺¹⁾ = v_n + dt[(1 − γ)a_n + γ a⁽ᵏ⁺¹⁾]                          (Eq. 4a)
+//!             stop when ‖Δx⁽ᵏ⁺¹⁾ − Δx⁽ᵏ⁾‖ ≤ tol·max(‖Δx⁽ᵏ⁺¹⁾‖, floor)            (Eq. 8 as a norm)
+//! ```
+//!
+//! The corrector works on the increment `Δx = x_{n+1} − x_n` (the paper's "u_n set to zero by
+//! updating the reference axes"): element vectors are `d_n + (Δx_j − Δx_i)`, so neither the
+//! strain nor the convergence test loses digits to the ~10⁶ m size of the positions.
+//!
+//! Modes (NUMERICS §2): [`StepperMode::OnePass`] evaluates the elastic and gravity forces once,
+//! at the predictor, and iterates only drag (Hulbert–Chung explicit); [`StepperMode::Converged`]
+//! iterates every force to the tolerance. `M_corr` is the 3×3 per-node block
+//! `m_i I + c_v k_i|V_i|(I + ê êᵀ)` of NUMERICS §3, inverted in closed form.
+//!
+//! Nothing here allocates: [`Workspace`] owns every buffer and is resized (never shrunk) when a
+//! run of another size starts, so a worker reuses one workspace run after run.
+
+use crate::V3;
+use crate::forces::drag::{Aero, Counters, DragSample};
+use crate::forces::elastic::ElasticTether;
+use crate::forces::gravity::Gravity;
+use crate::scene::spec::StepperMode;
+use crate::stepper::params::GenAlphaParams;
+
+/// Every buffer a step needs, reused across steps and runs.
+#[derive(Debug, Default, Clone)]
+pub struct Workspace {
+    /// Node positions at the current time [m].
+    pub x: Vec<V3>,
+    /// Node velocities [m/s].
+    pub v: Vec<V3>,
+    /// Node accelerations [m/s²].
+    pub a: Vec<V3>,
+    /// Element strains at the current time (Green strain, NUMERICS §4).
+    pub strain: Vec<f64>,
+    /// Position increment of the step being computed [m].
+    dx: Vec<V3>,
+    v1: Vec<V3>,
+    a1: Vec<V3>,
+    f: Vec<V3>,
+    f_cons: Vec<V3>,
+    xm: Vec<V3>,
+    vm: Vec<V3>,
+    drag: Vec<DragSample>,
+    d0: Vec<V3>,
+    eps1: Vec<f64>,
+    /// Force-evaluation counters since [`GenAlpha::init`].
+    pub counters: Counters,
+    /// Current time [s].
+    pub t: f64,
+    /// Steps taken since [`GenAlpha::init`].
+    pub step: u64,
+}
+
+impl Workspace {
+    /// An empty workspace; buffers grow on first use.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    fn resize(&mut self, nodes: usize) {
+        let z = V3::zeros();
+        for b in [
+            &mut self.x,
+            &mut self.v,
+            &mut self.a,
+            &mut self.dx,
+            &mut self.v1,
+            &mut self.a1,
+            &mut self.f,
+            &mut self.f_cons,
+            &mut self.xm,
+            &mut self.vm,
+        ] {
+            b.clear();
+            b.resize(nodes, z);
+        }
+        self.drag.clear();
+        self.drag.resize(nodes, DragSample::default());
+        let elements = nodes.saturating_sub(1);
+        self.d0.clear();
+        self.d0.resize(elements, z);
+        self.eps1.clear();
+        self.eps1.resize(elements, 0.0);
+        self.strain.clear();
+        self.strain.resize(elements, 0.0);
+    }
+
+    /// Drag force on each node at the last step's mid-point [N] (zero outside the atmosphere).
+    pub fn drag_forces(&self) -> impl Iterator<Item = &V3> {
+        self.drag.iter().map(|d| &d.force)
+    }
+}
+
+/// What one step did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepInfo {
+    /// Corrector passes (force evaluations of the iterated part).
+    pub iterations: u32,
+    /// Nodes inside the atmosphere at the mid-point.
+    pub inside: usize,
+    /// Work of the drag forces over the step, `Σ F_aero·Δx` [J].
+    pub drag_work: f64,
+}
+
+/// Why a step failed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StepFailure {
+    /// The state became NaN or infinite.
+    NonFinite,
+    /// The corrector did not reach the tolerance within the iteration cap.
+    NotConverged {
+        /// Last relative change ‖ΔΔx‖/‖Δx‖.
+        residual: f64,
+    },
+}
+
+/// The generalized-α stepper for one scene, generic over its gravity and aerodynamic models so
+/// that a model the scene leaves out is not in the compiled step at all.
+#[derive(Debug, Clone, Copy)]
+pub struct GenAlpha<'s, G: Gravity, A: Aero> {
+    /// Lumped node masses [kg].
+    pub masses: &'s [f64],
+    /// Tether elements.
+    pub tether: ElasticTether,
+    /// Gravity model.
+    pub gravity: &'s G,
+    /// Aerodynamic model.
+    pub aero: &'s A,
+    /// Scheme parameters.
+    pub params: GenAlphaParams,
+    /// Step [s].
+    pub dt: f64,
+    /// Corrector mode.
+    pub mode: StepperMode,
+    /// Relative tolerance of the corrector.
+    pub tolerance: f64,
+    /// Iteration cap.
+    pub max_iterations: u32,
+    /// Floor of the convergence scale [m].
+    pub position_floor: f64,
+}
+
+impl<G: Gravity, A: Aero> GenAlpha<'_, G, A> {
+    /// Loads the initial state into `ws` and computes consistent initial accelerations
+    /// `a₀ = M⁻¹ F(x₀, v₀)` from the forces at that configuration.
+    pub fn init(&self, ws: &mut Workspace, x0: &[V3], v0: &[V3]) {
+        let n = self.masses.len();
+        ws.resize(n);
+        ws.x.copy_from_slice(x0);
+        ws.v.copy_from_slice(v0);
+        ws.counters = Counters::default();
+        ws.t = 0.0;
+        ws.step = 0;
+        for f in ws.f.iter_mut() {
+            *f = V3::zeros();
+        }
+        self.tether.add_static_forces(&ws.x, &mut ws.f);
+        for i in 0..n {
+            ws.f[i] -= self.masses[i] * self.gravity.gradient(&ws.x[i]);
+        }
+        if A::ACTIVE {
+            self.aero
+                .evaluate(&ws.x, &ws.v, &mut ws.drag, &mut ws.counters);
+            for i in 0..n {
+                ws.f[i] += ws.drag[i].force;
+            }
+        }
+        for i in 0..n {
+            ws.a[i] = ws.f[i] / self.masses[i];
+        }
+        for e in 0..n - 1 {
+            ws.strain[e] = self.tether.strain(&(ws.x[e + 1] - ws.x[e]));
+        }
+    }
+
+    /// Conservative forces over the step: elastic (Eq. 10, NUMERICS §4) and gravity by the
+    /// discrete gradient (NUMERICS §5), written to `out`.
+    #[inline]
+    fn conservative_forces(
+        &self,
+        ws_x: &[V3],
+        d0: &[V3],
+        eps0: &[f64],
+        dx: &[V3],
+        eps1: &mut [f64],
+        out: &mut [V3],
+        counters: &mut Counters,
+    ) {
+        for (i, f) in out.iter_mut().enumerate() {
+            let x1 = ws_x[i] + dx[i];
+            *f = -self.masses[i] * self.gravity.discrete_gradient(&ws_x[i], &x1);
+        }
+        self.tether.add_step_forces(d0, eps0, dx, eps1, out);
+        counters.elastic += 1;
+        counters.gravity += 1;
+    }
+
+    /// Advances `ws` by one step of `dt`.
+    pub fn step(&self, ws: &mut Workspace) -> Result<StepInfo, StepFailure> {
+        let n = self.masses.len();
+        let p = &self.params;
+        let dt = self.dt;
+        let am = p.alpha_m;
+        let one_am = 1.0 - am;
+        let c1 = dt * dt * (0.5 - p.beta);
+        let c2 = dt * dt * p.beta;
+        let c3 = dt * (1.0 - p.gamma);
+        let c4 = dt * p.gamma;
+        let cv = p.damping_factor(dt);
+
+        // Start-of-step element vectors and strains; predictor.
+        for e in 0..n - 1 {
+            ws.d0[e] = ws.x[e + 1] - ws.x[e];
+        }
+        for i in 0..n {
+            ws.dx[i] = dt * ws.v[i];
+            ws.v1[i] = ws.v[i];
+            ws.a1[i] = ws.a[i];
+        }
+
+        let one_pass = self.mode == StepperMode::OnePass;
+        if one_pass {
+            self.conservative_forces(
+                &ws.x,
+                &ws.d0,
+                &ws.strain,
+                &ws.dx,
+                &mut ws.eps1,
+                &mut ws.f_cons,
+                &mut ws.counters,
+            );
+        }
+
+        let mut iterations = 0u32;
+        let mut inside = 0usize;
+        loop {
+            iterations += 1;
+            if one_pass {
+                ws.f.copy_from_slice(&ws.f_cons);
+            } else {
+                self.conservative_forces(
+                    &ws.x,
+                    &ws.d0,
+                    &ws.strain,
+                    &ws.dx,
+                    &mut ws.eps1,
+                    &mut ws.f,
+                    &mut ws.counters,
+                );
+            }
+            if A::ACTIVE {
+                for i in 0..n {
+                    ws.xm[i] = ws.x[i] + 0.5 * ws.dx[i];
+                    ws.vm[i] = 0.5 * (ws.v[i] + ws.v1[i]);
+                }
+                inside = self
+                    .aero
+                    .evaluate(&ws.xm, &ws.vm, &mut ws.drag, &mut ws.counters);
+                if inside > 0 {
+                    for i in 0..n {
+                        ws.f[i] += ws.drag[i].force;
+                    }
+                }
+            }
+
+            let mut diff2 = 0.0;
+            let mut norm2 = 0.0;
+            for i in 0..n {
+                let m = self.masses[i];
+                let r = ws.f[i] - m * (one_am * ws.a1[i] + am * ws.a[i]);
+                let c = if A::ACTIVE && inside > 0 {
+                    ws.drag[i].damping
+                } else {
+                    0.0
+                };
+                let da = if c > 0.0 {
+                    // [(1−α_m)(a I + b ê êᵀ)]⁻¹ r by Sherman–Morrison, a = m + c_v c, b = c_v c.
+                    let b = cv * c;
+                    let aa = m + b;
+                    let e = &ws.drag[i].direction;
+                    (r - (b / (aa + b)) * e.dot(&r) * e) / (one_am * aa)
+                } else {
+                    r / (one_am * m)
+                };
+                ws.a1[i] += da;
+                let dx_new = dt * ws.v[i] + c1 * ws.a[i] + c2 * ws.a1[i];
+                diff2 += (dx_new - ws.dx[i]).norm_squared();
+                norm2 += dx_new.norm_squared();
+                ws.dx[i] = dx_new;
+                ws.v1[i] = ws.v[i] + c3 * ws.a[i] + c4 * ws.a1[i];
+            }
+            if !(diff2.is_finite() && norm2.is_finite()) {
+                return Err(StepFailure::NonFinite);
+            }
+            // One pass without drag in play is the explicit scheme: a single evaluation.
+            if one_pass && inside == 0 {
+                break;
+            }
+            let scale = norm2.sqrt().max(self.position_floor);
+            let change = diff2.sqrt();
+            if change <= self.tolerance * scale {
+                break;
+            }
+            if iterations >= self.max_iterations {
+                return Err(StepFailure::NotConverged {
+                    residual: change / scale,
+                });
+            }
+        }
+
+        let mut drag_work = 0.0;
+        if A::ACTIVE && inside > 0 {
+            for i in 0..n {
+                drag_work += ws.drag[i].force.dot(&ws.dx[i]);
+            }
+        }
+        for i in 0..n {
+            ws.x[i] += ws.dx[i];
+        }
+        std::mem::swap(&mut ws.v, &mut ws.v1);
+        std::mem::swap(&mut ws.a, &mut ws.a1);
+        for e in 0..n - 1 {
+            ws.strain[e] = self.tether.strain(&(ws.x[e + 1] - ws.x[e]));
+        }
+        ws.t += dt;
+        ws.step += 1;
+        Ok(StepInfo {
+            iterations,
+            inside,
+            drag_work,
+        })
+    }
+
+    /// Total mechanical energy of the state in `ws`: kinetic + gravitational + elastic [J].
+    pub fn energy(&self, ws: &Workspace) -> f64 {
+        let mut e = 0.0;
+        for i in 0..self.masses.len() {
+            let m = self.masses[i];
+            e += 0.5 * m * ws.v[i].norm_squared() + m * self.gravity.potential(&ws.x[i]);
+        }
+        for s in &ws.strain {
+            e += self.tether.energy(*s);
+        }
+        e
+    }
+
+    /// Energy of the motion relative to the centre of mass plus the strain energy [J]: the
+    /// scale against which numerical energy growth of the tether dynamics is judged.
+    pub fn internal_energy(&self, ws: &Workspace) -> f64 {
+        let mt: f64 = self.masses.iter().sum();
+        let vc = self
+            .masses
+            .iter()
+            .zip(&ws.v)
+            .map(|(m, v)| *m * v)
+            .sum::<V3>()
+            / mt;
+        let mut e = 0.0;
+        for i in 0..self.masses.len() {
+            e += 0.5 * self.masses[i] * (ws.v[i] - vc).norm_squared();
+        }
+        for s in &ws.strain {
+            e += self.tether.energy(*s);
+        }
+        e
+    }
+
+    /// Total angular momentum about the planet's centre [kg m²/s].
+    pub fn angular_momentum(&self, ws: &Workspace) -> V3 {
+        self.masses
+            .iter()
+            .zip(ws.x.iter().zip(&ws.v))
+            .map(|(m, (x, v))| *m * x.cross(v))
+            .sum()
+    }
+}

@@ -1,0 +1,457 @@
+//! The summary row schema, declared once. Every column carries its unit in its name and in the
+//! Arrow field metadata (`unit`, `description`); dimensionless columns have unit `"1"`.
+
+use crate::run::RunSummary;
+
+/// Column data type.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DType {
+    /// 64-bit float.
+    F64,
+    /// Unsigned 64-bit integer.
+    U64,
+    /// Signed 64-bit integer.
+    I64,
+    /// Boolean.
+    Bool,
+    /// UTF-8 string.
+    Utf8,
+}
+
+/// One cell.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Value {
+    /// A float.
+    F64(f64),
+    /// An unsigned integer.
+    U64(u64),
+    /// A signed integer.
+    I64(i64),
+    /// A boolean.
+    Bool(bool),
+    /// A string.
+    Str(String),
+}
+
+/// A column's declaration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ColumnSpec {
+    /// Column name, ending in its unit where it has one (`delta_apoapse_m`).
+    pub name: String,
+    /// Data type.
+    pub dtype: DType,
+    /// Unit (`"m"`, `"s"`, `"Pa"`, `"1"` for dimensionless, `""` for labels).
+    pub unit: String,
+    /// One-line meaning.
+    pub description: String,
+}
+
+impl ColumnSpec {
+    /// Declares a column.
+    pub fn new(name: &str, dtype: DType, unit: &str, description: &str) -> Self {
+        ColumnSpec {
+            name: name.into(),
+            dtype,
+            unit: unit.into(),
+            description: description.into(),
+        }
+    }
+}
+
+/// A summary column: its declaration and how to read it from a [`RunSummary`].
+pub struct SummaryColumn {
+    /// Name.
+    pub name: &'static str,
+    /// Type.
+    pub dtype: DType,
+    /// Unit.
+    pub unit: &'static str,
+    /// Meaning.
+    pub description: &'static str,
+    /// Getter.
+    pub get: fn(&RunSummary) -> Value,
+}
+
+macro_rules! col {
+    ($name:literal, F64, $unit:literal, $doc:literal, |$s:ident| $e:expr) => {
+        SummaryColumn {
+            name: $name,
+            dtype: DType::F64,
+            unit: $unit,
+            description: $doc,
+            get: |$s: &RunSummary| Value::F64($e),
+        }
+    };
+    ($name:literal, U64, $unit:literal, $doc:literal, |$s:ident| $e:expr) => {
+        SummaryColumn {
+            name: $name,
+            dtype: DType::U64,
+            unit: $unit,
+            description: $doc,
+            get: |$s: &RunSummary| Value::U64($e),
+        }
+    };
+    ($name:literal, I64, $unit:literal, $doc:literal, |$s:ident| $e:expr) => {
+        SummaryColumn {
+            name: $name,
+            dtype: DType::I64,
+            unit: $unit,
+            description: $doc,
+            get: |$s: &RunSummary| Value::I64($e),
+        }
+    };
+    ($name:literal, Bool, $unit:literal, $doc:literal, |$s:ident| $e:expr) => {
+        SummaryColumn {
+            name: $name,
+            dtype: DType::Bool,
+            unit: $unit,
+            description: $doc,
+            get: |$s: &RunSummary| Value::Bool($e),
+        }
+    };
+    ($name:literal, Utf8, $unit:literal, $doc:literal, |$s:ident| $e:expr) => {
+        SummaryColumn {
+            name: $name,
+            dtype: DType::Utf8,
+            unit: $unit,
+            description: $doc,
+            get: |$s: &RunSummary| Value::Str($e),
+        }
+    };
+}
+
+/// Every column of a run's summary, in table order (after `run_id` and the parameters).
+pub static SUMMARY_COLUMNS: &[SummaryColumn] = &[
+    col!(
+        "status",
+        Utf8,
+        "",
+        "ok, diverged, corrector_failed, surface_impact or energy_growth",
+        |s| s.status.as_str().to_string()
+    ),
+    col!(
+        "status_detail",
+        Utf8,
+        "",
+        "what happened, where and when, for a run that did not end ok",
+        |s| s.status_detail.clone()
+    ),
+    col!(
+        "end_time_s",
+        F64,
+        "s",
+        "simulated time at which the run ended",
+        |s| s.end_time
+    ),
+    col!("nodes", U64, "1", "lumped nodes (segments + 1)", |s| s
+        .nodes),
+    col!(
+        "tether_mass_kg",
+        F64,
+        "kg",
+        "tether mass (0 for a massless tether)",
+        |s| s.tether_mass
+    ),
+    col!(
+        "peak_strain",
+        F64,
+        "1",
+        "whole-run peak Green strain, located between steps",
+        |s| s.peak_strain
+    ),
+    col!(
+        "peak_strain_element",
+        I64,
+        "1",
+        "element of the whole-run peak (0 at the orbiter)",
+        |s| s.peak_strain_element
+    ),
+    col!(
+        "peak_strain_time_s",
+        F64,
+        "s",
+        "time of the whole-run peak",
+        |s| s.peak_strain_time
+    ),
+    col!(
+        "peak_strain_orbiter_link",
+        F64,
+        "1",
+        "whole-run peak strain of the element attached to the orbiter",
+        |s| s.peak_strain_orbiter_link
+    ),
+    col!(
+        "peak_strain_probe_link",
+        F64,
+        "1",
+        "whole-run peak strain of the element attached to the probe",
+        |s| s.peak_strain_probe_link
+    ),
+    col!(
+        "peak_stress_pa",
+        F64,
+        "Pa",
+        "E times the whole-run peak strain",
+        |s| s.peak_stress
+    ),
+    col!(
+        "peak_strain_pass",
+        F64,
+        "1",
+        "peak strain during the atmospheric pass window (NaN without a pass)",
+        |s| s.peak_strain_pass
+    ),
+    col!(
+        "peak_strain_pass_element",
+        I64,
+        "1",
+        "element of the in-pass peak",
+        |s| s.peak_strain_pass_element
+    ),
+    col!(
+        "peak_strain_pass_time_s",
+        F64,
+        "s",
+        "time of the in-pass peak",
+        |s| s.peak_strain_pass_time
+    ),
+    col!(
+        "strain_limit_exceeded",
+        Bool,
+        "",
+        "whole-run peak strain above the material strain limit",
+        |s| s.strain_limit_exceeded
+    ),
+    col!(
+        "strength_exceeded",
+        Bool,
+        "",
+        "whole-run peak stress above the tensile strength",
+        |s| s.strength_exceeded
+    ),
+    col!(
+        "slack_events",
+        U64,
+        "1",
+        "taut-to-slack transitions over all elements, whole run",
+        |s| s.slack_events
+    ),
+    col!(
+        "slack_events_pass",
+        U64,
+        "1",
+        "taut-to-slack transitions inside the pass window",
+        |s| s.slack_events_pass
+    ),
+    col!(
+        "slack_time_s",
+        F64,
+        "s",
+        "time during which at least one element is slack",
+        |s| s.slack_time
+    ),
+    col!(
+        "pass_start_s",
+        F64,
+        "s",
+        "first time a node was inside the atmosphere (NaN without a pass)",
+        |s| s.pass_start
+    ),
+    col!(
+        "pass_end_s",
+        F64,
+        "s",
+        "end of the pass window (last exit plus post_pass_time_s)",
+        |s| s.pass_end
+    ),
+    col!(
+        "apoapse_start_m",
+        F64,
+        "m",
+        "osculating apoapse altitude of the centre of mass at t = 0",
+        |s| s.apoapse_start
+    ),
+    col!(
+        "apoapse_end_m",
+        F64,
+        "m",
+        "osculating apoapse altitude of the centre of mass at the end",
+        |s| s.apoapse_end
+    ),
+    col!(
+        "delta_apoapse_m",
+        F64,
+        "m",
+        "apoapse_end_m - apoapse_start_m",
+        |s| s.apoapse_end - s.apoapse_start
+    ),
+    col!(
+        "periapse_start_m",
+        F64,
+        "m",
+        "osculating periapse altitude of the centre of mass at t = 0",
+        |s| s.periapse_start
+    ),
+    col!(
+        "periapse_end_m",
+        F64,
+        "m",
+        "osculating periapse altitude of the centre of mass at the end",
+        |s| s.periapse_end
+    ),
+    col!(
+        "min_probe_altitude_m",
+        F64,
+        "m",
+        "lowest probe altitude above the ellipsoid",
+        |s| s.min_probe_altitude
+    ),
+    col!(
+        "energy_start_j",
+        F64,
+        "J",
+        "mechanical energy (kinetic + gravity + strain) at t = 0",
+        |s| s.energy_start
+    ),
+    col!(
+        "energy_end_j",
+        F64,
+        "J",
+        "mechanical energy at the end",
+        |s| s.energy_end
+    ),
+    col!(
+        "energy_drift_rel",
+        F64,
+        "1",
+        "largest |E - E0 - drag work|/|E0| over the energy samples (energy drift; energy-balance residual with drag)",
+        |s| s.energy_drift_rel
+    ),
+    col!(
+        "energy_max_rise_j",
+        F64,
+        "J",
+        "largest rise of E between two energy samples (<= 0: never increased)",
+        |s| s.energy_max_rise
+    ),
+    col!(
+        "angular_momentum_drift_rel",
+        F64,
+        "1",
+        "largest |L - L0|/|L0| over the energy samples",
+        |s| s.angular_momentum_drift_rel
+    ),
+    col!(
+        "angular_momentum_z_drift_rel",
+        F64,
+        "1",
+        "largest |Lz - Lz0|/|L0| over the energy samples",
+        |s| s.angular_momentum_z_drift_rel
+    ),
+    col!("drag_work_j", F64, "J", "work of all drag forces", |s| s
+        .drag_work),
+    col!(
+        "energy_balance_rel",
+        F64,
+        "1",
+        "(E_end - E_start - drag work)/|drag work| (NaN without drag)",
+        |s| s.energy_balance_rel
+    ),
+    col!(
+        "tether_rate_start_rad_per_s",
+        F64,
+        "rad/s",
+        "inertial angular rate of the orbiter-probe line at t = 0",
+        |s| s.tether_rate_start
+    ),
+    col!(
+        "tether_rate_end_rad_per_s",
+        F64,
+        "rad/s",
+        "inertial angular rate of the orbiter-probe line at the end",
+        |s| s.tether_rate_end
+    ),
+    col!("steps", U64, "1", "steps taken", |s| s.steps),
+    col!("dt_s", F64, "s", "step size", |s| s.dt),
+    col!(
+        "omega_dt",
+        F64,
+        "1",
+        "omega_max * dt, omega_max the stiffness bound of NUMERICS section 2",
+        |s| s.omega_dt
+    ),
+    col!(
+        "corrector_iterations_mean",
+        F64,
+        "1",
+        "mean corrector passes per step",
+        |s| s.corrector_iterations_mean
+    ),
+    col!(
+        "corrector_iterations_max",
+        U64,
+        "1",
+        "most corrector passes in one step",
+        |s| s.corrector_iterations_max
+    ),
+    col!(
+        "elastic_evaluations",
+        U64,
+        "1",
+        "whole-tether elastic force evaluations",
+        |s| s.counters.elastic
+    ),
+    col!(
+        "aero_evaluations",
+        U64,
+        "1",
+        "whole-system drag evaluations",
+        |s| s.counters.aero
+    ),
+    col!(
+        "density_evaluations",
+        U64,
+        "1",
+        "node density evaluations (0 without atmosphere)",
+        |s| s.counters.density
+    ),
+    col!(
+        "wall_time_s",
+        F64,
+        "s",
+        "wall-clock time of the run (the only non-deterministic column)",
+        |s| s.wall_time
+    ),
+];
+
+/// The summary columns as plain declarations.
+pub fn summary_specs() -> Vec<ColumnSpec> {
+    SUMMARY_COLUMNS
+        .iter()
+        .map(|c| ColumnSpec::new(c.name, c.dtype, c.unit, c.description))
+        .collect()
+}
+
+/// The summary's cells in [`SUMMARY_COLUMNS`] order.
+pub fn summary_values(s: &RunSummary) -> impl Iterator<Item = Value> + '_ {
+    SUMMARY_COLUMNS.iter().map(move |c| (c.get)(s))
+}
+
+/// A markdown table of columns (for `aerotether schema` and the README).
+pub fn markdown(specs: &[ColumnSpec]) -> String {
+    let mut out = String::from("| column | type | unit | meaning |\n|---|---|---|---|\n");
+    for c in specs {
+        let t = match c.dtype {
+            DType::F64 => "float64",
+            DType::U64 => "uint64",
+            DType::I64 => "int64",
+            DType::Bool => "bool",
+            DType::Utf8 => "string",
+        };
+        out.push_str(&format!(
+            "| `{}` | {t} | {} | {} |\n",
+            c.name, c.unit, c.description
+        ));
+    }
+    out
+}
