@@ -22,6 +22,7 @@ pub mod forces;
 pub mod observe;
 pub mod orbit;
 pub mod planet;
+pub mod problems;
 pub mod run;
 pub mod scene;
 pub mod stepper;

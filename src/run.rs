@@ -108,8 +108,9 @@ pub struct RunSummary {
     /// Largest |E − E₀ − W_drag|/|E₀| over the energy samples (the energy drift of a
     /// conservative scene, the energy-balance residual of one with drag); NaN when not observed.
     pub energy_drift_rel: f64,
-    /// Largest single rise of E between energy samples [J] (≤ 0 when E never increases).
-    pub energy_max_rise: f64,
+    /// Largest rise of the algorithmic energy (see [`GenAlpha::algorithmic_energy`]) between
+    /// two energy samples [J]; ≤ round-off when it never increases.
+    pub algorithmic_energy_max_rise: f64,
     /// Largest |L − L₀|/|L₀| over the samples.
     pub angular_momentum_drift_rel: f64,
     /// Largest |L_z − L_z0|/|L₀| over the samples.
@@ -174,6 +175,7 @@ pub fn stepper_for<'s, G: Gravity, A: Aero>(
         tolerance: scene.tolerance,
         max_iterations: scene.max_iterations,
         position_floor: scene.position_floor,
+        drag_mass: Default::default(),
     }
 }
 
@@ -241,7 +243,7 @@ pub fn run_with<G: Gravity, A: Aero>(
     let mut energy_drift = 0.0f64;
     let mut l_drift = 0.0f64;
     let mut lz_drift = 0.0f64;
-    let mut energy_prev = energy_start;
+    let mut energy_prev = stepper.algorithmic_energy(ws);
     let mut energy_max_rise = f64::NEG_INFINITY;
     // Energy guard state: reference energy at the start of the current drag-free phase.
     let mut guard_ref = energy_start;
@@ -316,8 +318,9 @@ pub fn run_with<G: Gravity, A: Aero>(
                 energy_drift.max((e - energy_start - drag_work).abs() / energy_start.abs());
             l_drift = l_drift.max((l - l_start).norm() / l_norm);
             lz_drift = lz_drift.max((l.z - l_start.z).abs() / l_norm);
-            energy_max_rise = energy_max_rise.max(e - energy_prev);
-            energy_prev = e;
+            let ea = stepper.algorithmic_energy(ws);
+            energy_max_rise = energy_max_rise.max(ea - energy_prev);
+            energy_prev = ea;
             if !e.is_finite() {
                 status = Status::Diverged;
                 detail = format!("non-finite energy in step {} at t = {t:.6} s", ws.step);
@@ -393,7 +396,7 @@ pub fn run_with<G: Gravity, A: Aero>(
         } else {
             f64::NAN
         },
-        energy_max_rise: if observe_energy && ws.step > 0 {
+        algorithmic_energy_max_rise: if observe_energy && ws.step > 0 {
             energy_max_rise
         } else {
             f64::NAN

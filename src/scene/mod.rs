@@ -201,17 +201,22 @@ impl Scene {
         let (rc, vc) = elements.to_state(planet.gm);
         let up = rc.normalize();
         let total_mass: f64 = masses.iter().sum();
+        // Node spacing for the initial Green strain: l = l₀·√(1 + 2ε).
+        let spacing = l0 * (1.0 + 2.0 * t.initial_strain).sqrt();
         let s_c = masses
             .iter()
             .enumerate()
-            .map(|(i, m)| m * i as f64 * l0)
+            .map(|(i, m)| m * i as f64 * spacing)
             .sum::<f64>()
             / total_mass;
-        let x0: Vec<V3> = (0..=n).map(|i| rc + (s_c - i as f64 * l0) * up).collect();
+        let x0: Vec<V3> = (0..=n)
+            .map(|i| rc + (s_c - i as f64 * spacing) * up)
+            .collect();
+        let normal = rc.cross(&vc).normalize();
         let omega = match o.rotation {
             InitialRotation::None => V3::zeros(),
             InitialRotation::OrbitRate => rc.cross(&vc) / rc.norm_squared(),
-        };
+        } + o.spin_rate_rad_per_s * normal;
         let v0: Vec<V3> = x0.iter().map(|x| vc + omega.cross(&(x - rc))).collect();
 
         let period = elements.period(planet.gm);

@@ -232,6 +232,10 @@ pub struct TetherSpec {
     /// Drag coefficient of the tether C_dt.
     #[serde(default)]
     pub drag_coefficient: f64,
+    /// Green strain of every element at t = 0 (0: unstretched; < 0: the tether starts slack,
+    /// its nodes closer together than the unstretched length; > 0: pre-tensioned).
+    #[serde(default)]
+    pub initial_strain: f64,
     /// Tether drag lumping: `"lumped"`.
     #[serde(default = "default_tether_drag")]
     pub drag_model: TetherDragModel,
@@ -297,6 +301,10 @@ pub struct OrbitSpec {
     /// `"none"` or `"orbit-rate"`.
     #[serde(default = "default_rotation")]
     pub rotation: InitialRotation,
+    /// Extra rigid spin of the tether about the orbit normal, added to `rotation` [rad/s]
+    /// (a spinning tether stays taut: used for convergence studies).
+    #[serde(default)]
+    pub spin_rate_rad_per_s: f64,
 }
 
 fn default_start() -> StartPoint {
@@ -512,6 +520,13 @@ impl SceneSpec {
         check::opt_positive("tether.tensile_strength_pa", t.tensile_strength_pa)?;
         check::opt_positive("tether.strain_limit", t.strain_limit)?;
         check::non_negative("tether.drag_coefficient", t.drag_coefficient)?;
+        if !(t.initial_strain.is_finite() && t.initial_strain > -0.5 && t.initial_strain < 0.5) {
+            return Err(SpecError::new(
+                "tether.initial_strain",
+                t.initial_strain,
+                "a Green strain between -0.5 and 0.5",
+            ));
+        }
 
         let o = &self.orbit;
         check::finite("orbit.periapse_altitude_m", o.periapse_altitude_m)?;

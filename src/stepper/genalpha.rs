@@ -102,6 +102,18 @@ impl Workspace {
     }
 }
 
+/// The iteration mass used for drag in the corrector (NUMERICS §3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DragMass {
+    /// `m I + c_v k|V|(I + ê êᵀ)`, the 3×3 block inverted by Sherman–Morrison (the default).
+    #[default]
+    Block,
+    /// The paper's scalar `m + 2 c_v |F|/|V|` (Eq. 7 as printed): same answer, more passes.
+    Scalar,
+    /// No drag correction, `m` alone (diverges at drag numbers above 1).
+    Uncorrected,
+}
+
 /// What one step did.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepInfo {
@@ -149,6 +161,8 @@ pub struct GenAlpha<'s, G: Gravity, A: Aero> {
     pub max_iterations: u32,
     /// Floor of the convergence scale [m].
     pub position_floor: f64,
+    /// Drag iteration mass.
+    pub drag_mass: DragMass,
 }
 
 impl<G: Gravity, A: Aero> GenAlpha<'_, G, A> {
@@ -285,11 +299,18 @@ impl<G: Gravity, A: Aero> GenAlpha<'_, G, A> {
                     0.0
                 };
                 let da = if c > 0.0 {
-                    // [(1−α_m)(a I + b ê êᵀ)]⁻¹ r by Sherman–Morrison, a = m + c_v c, b = c_v c.
-                    let b = cv * c;
-                    let aa = m + b;
-                    let e = &ws.drag[i].direction;
-                    (r - (b / (aa + b)) * e.dot(&r) * e) / (one_am * aa)
+                    match self.drag_mass {
+                        DragMass::Block => {
+                            // [(1−α_m)(a I + b ê êᵀ)]⁻¹ r by Sherman–Morrison,
+                            // a = m + c_v c, b = c_v c.
+                            let b = cv * c;
+                            let aa = m + b;
+                            let e = &ws.drag[i].direction;
+                            (r - (b / (aa + b)) * e.dot(&r) * e) / (one_am * aa)
+                        }
+                        DragMass::Scalar => r / (one_am * (m + 2.0 * cv * c)),
+                        DragMass::Uncorrected => r / (one_am * m),
+                    }
                 } else {
                     r / (one_am * m)
                 };
@@ -353,6 +374,25 @@ impl<G: Gravity, A: Aero> GenAlpha<'_, G, A> {
             e += self.tether.energy(*s);
         }
         e
+    }
+
+    /// The algorithmic energy `Ẽ = E + ½dt²(β − γ/2)·Σ m_i|a_i|²` [J].
+    ///
+    /// With α_f = 1/2 and forces whose step work equals minus the change of their potential
+    /// (the discrete gradient and the slack-safe element law), a converged step changes the
+    /// physical energy by `ΔE = dt²(γ/2 − β)·F_mid·Δa`, which oscillates with |a|² along an
+    /// eccentric orbit: E alone is not monotone at ρ_b < 1. Writing `F_mid = M[(1 − α_m)a_{n+1}
+    /// + α_m a_n]` gives `ΔẼ = dt²(γ/2 − β)(1/2 − α_m)·Σ m_i|Δa_i|² ≤ 0` for ρ_b ≤ 1, with
+    /// equality at ρ_b = 1 (then β = γ/2 and Ẽ = E). This is the quantity that never increases.
+    pub fn algorithmic_energy(&self, ws: &Workspace) -> f64 {
+        let p = &self.params;
+        let a2: f64 = self
+            .masses
+            .iter()
+            .zip(&ws.a)
+            .map(|(m, a)| m * a.norm_squared())
+            .sum();
+        self.energy(ws) + 0.5 * self.dt * self.dt * (p.beta - 0.5 * p.gamma) * a2
     }
 
     /// Energy of the motion relative to the centre of mass plus the strain energy [J]: the

@@ -328,11 +328,11 @@ pub static SUMMARY_COLUMNS: &[SummaryColumn] = &[
         |s| s.energy_drift_rel
     ),
     col!(
-        "energy_max_rise_j",
+        "algorithmic_energy_max_rise_j",
         F64,
         "J",
-        "largest rise of E between two energy samples (<= 0: never increased)",
-        |s| s.energy_max_rise
+        "largest rise of E + dt^2 (beta - gamma/2) sum m|a|^2 / 2 between energy samples (at most round-off in converged mode without drag)",
+        |s| s.algorithmic_energy_max_rise
     ),
     col!(
         "angular_momentum_drift_rel",

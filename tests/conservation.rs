@@ -1,0 +1,117 @@
+//! Issue 2, acceptance 3: converged mode at ρ_b = 1 without drag conserves energy and angular
+//! momentum (L_z with J2) to 1e-10 relative over one orbit, through slack events; at ρ_b < 1
+//! energy decays.
+//!
+//! "Energy never increases" holds for the *algorithmic* energy
+//! `Ẽ = E + ½dt²(β − γ/2)Σm|a|²` (see `GenAlpha::algorithmic_energy` for the derivation). The
+//! physical energy E rises by O(dt²) in roughly half of the steps at ρ_b < 1 (measured:
+//! 1378 of 2716 steps of the benchmark at ρ_b = 0, by up to ~300 J of 6e9 J), because the
+//! scheme exchanges dt²|a|² terms with it along the eccentric orbit; over the orbit it decays.
+
+use aerotether::problems::{self, scene_with};
+use aerotether::run::{RunSummary, Status, run_scene};
+use aerotether::scene::spec::StepperMode;
+use aerotether::scene::{Scene, SceneSpec};
+use aerotether::stepper::genalpha::Workspace;
+
+fn run(mut spec: SceneSpec, rho_b: f64) -> RunSummary {
+    spec.integrator.mode = StepperMode::Converged;
+    spec.integrator.rho_b = rho_b;
+    spec.integrator.tolerance = 1e-13;
+    spec.run.energy_every = 1;
+    let scene = Scene::build(&spec).unwrap();
+    let s = run_scene(&scene, &mut Workspace::new()).summary;
+    assert_eq!(s.status, Status::Ok, "{}", s.status_detail);
+    s
+}
+
+fn report(name: &str, s: &RunSummary) {
+    eprintln!(
+        "{name}: {} steps, {} slack events, energy drift {:.2e}, |L| drift {:.2e}, Lz drift {:.2e}, max algorithmic-energy rise {:.2e} J of |E| {:.3e} J",
+        s.steps,
+        s.slack_events,
+        s.energy_drift_rel,
+        s.angular_momentum_drift_rel,
+        s.angular_momentum_z_drift_rel,
+        s.algorithmic_energy_max_rise,
+        s.energy_start.abs()
+    );
+}
+
+#[test]
+fn paper_benchmark_conserves_energy_and_momentum_through_slack() {
+    let s = run(problems::paper_benchmark(), 1.0);
+    report("benchmark rho_b 1", &s);
+    assert!(
+        s.slack_events > 10,
+        "the plain benchmark goes slack: {}",
+        s.slack_events
+    );
+    assert!(s.energy_drift_rel <= 1e-10, "{}", s.energy_drift_rel);
+    assert!(
+        s.angular_momentum_drift_rel <= 1e-10,
+        "{}",
+        s.angular_momentum_drift_rel
+    );
+}
+
+#[test]
+fn benchmark_with_j2_conserves_energy_and_lz() {
+    let spec = scene_with(
+        problems::PAPER_BENCHMARK,
+        &[
+            ("gravity.model", "\"j2\""),
+            ("orbit.inclination_deg", "45.0"),
+        ],
+    );
+    let s = run(spec, 1.0);
+    report("benchmark + J2 rho_b 1", &s);
+    assert!(s.slack_events > 10);
+    assert!(s.energy_drift_rel <= 1e-10, "{}", s.energy_drift_rel);
+    assert!(
+        s.angular_momentum_z_drift_rel <= 1e-10,
+        "{}",
+        s.angular_momentum_z_drift_rel
+    );
+    // J2 turns the orbit plane: |L| itself is not conserved, only its z component.
+    assert!(s.angular_momentum_drift_rel > 1e3 * s.angular_momentum_z_drift_rel);
+}
+
+#[test]
+fn six_segment_tether_without_air_conserves_energy_and_lz() {
+    let spec = problems::six_segment_vacuum();
+    let spec = SceneSpec {
+        run: aerotether::scene::spec::RunSpec {
+            duration_orbits: Some(1.0),
+            duration_s: None,
+            ..spec.run.clone()
+        },
+        ..spec
+    };
+    let s = run(spec, 1.0);
+    report("6 segments + J2 rho_b 1", &s);
+    assert!(s.slack_events > 0);
+    assert!(s.energy_drift_rel <= 1e-10, "{}", s.energy_drift_rel);
+    assert!(
+        s.angular_momentum_z_drift_rel <= 1e-10,
+        "{}",
+        s.angular_momentum_z_drift_rel
+    );
+}
+
+#[test]
+fn energy_never_increases_below_rho_one() {
+    for rho in [0.0, 0.5, 0.9] {
+        for spec in [problems::paper_benchmark(), problems::six_segment_vacuum()] {
+            let s = run(spec, rho);
+            report(&format!("rho_b {rho}"), &s);
+            // Between any two steps Ẽ may not rise by more than round-off of |E|.
+            assert!(
+                s.algorithmic_energy_max_rise <= 1e-14 * s.energy_start.abs(),
+                "rho {rho}: algorithmic energy rose by {} J",
+                s.algorithmic_energy_max_rise
+            );
+            assert!(s.energy_end < s.energy_start);
+        }
+    }
+}

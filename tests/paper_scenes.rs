@@ -1,0 +1,181 @@
+//! Issue 2, acceptance 6 and 7, and the conditioning of the aerobraking scene.
+//!
+//! - `paper_aerobraking`: the apoapse decreases, the system starts rotating, the tether is
+//!   strained to the order of the 3 % limit and slack events occur (the paper's findings); the
+//!   energy balance (change of energy = drag work) closes.
+//!
+//! The paper says both end elements exceed 3 %. Here the whole-run peaks are set after the
+//! pass, where the response is chaotic, and they sit at the limit rather than clearly above it:
+//! converged mode at dt_safety 0.9 / 0.45 / 0.225 / 0.1125 gives whole-run peaks of
+//! 2.96 / 3.24 / 3.16 / 3.76 % and orbiter-link peaks of 2.79 / 3.04 / 2.85 / 3.48 %; the
+//! one-pass mode at 0.9 gives 5.6 % (it is least accurate there: its energy balance is off
+//! by 2 %). So the test asserts "of the order of the limit", and the README reports the spread.
+//! - A scene without atmosphere evaluates no density and no drag at all.
+//! - Δapoapse and the in-pass peak strain are well conditioned; whole-run peaks are not.
+
+use aerotether::V3;
+use aerotether::forces::drag::{Aero, AtmosphericDrag, Counters, DragSample};
+use aerotether::problems::{self, scene_with};
+use aerotether::run::{RunSummary, Status, run_scene, run_with};
+use aerotether::scene::spec::StepperMode;
+use aerotether::scene::{GravityChoice, Scene, SceneSpec};
+use aerotether::stepper::genalpha::Workspace;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+fn run(spec: &SceneSpec) -> RunSummary {
+    let scene = Scene::build(spec).unwrap();
+    let s = run_scene(&scene, &mut Workspace::new()).summary;
+    assert_eq!(s.status, Status::Ok, "{}", s.status_detail);
+    s
+}
+
+#[test]
+fn aerobraking_reproduces_the_papers_findings() {
+    let spec = problems::paper_aerobraking();
+    let scene = Scene::build(&spec).unwrap();
+    let s = run(&spec);
+    let mean_motion = std::f64::consts::TAU / scene.period;
+    eprintln!(
+        "paper_aerobraking: delta apoapse {:.3} km, end links {:.4} / {:.4}, in-pass peak {:.6}, \
+         slack events {} ({} in pass), line rate {:.2e} rad/s = {:.1} x mean motion, \
+         energy balance {:.2e}, {} steps, {:.3} s",
+        (s.apoapse_end - s.apoapse_start) / 1e3,
+        s.peak_strain_orbiter_link,
+        s.peak_strain_probe_link,
+        s.peak_strain_pass,
+        s.slack_events,
+        s.slack_events_pass,
+        s.tether_rate_end,
+        s.tether_rate_end / mean_motion,
+        s.energy_balance_rel,
+        s.steps,
+        s.wall_time
+    );
+    assert!(
+        s.apoapse_end < s.apoapse_start - 1e6,
+        "apoapse must drop by > 1000 km"
+    );
+    assert!(s.tether_rate_start < 1e-12, "starts without rotation");
+    assert!(
+        s.tether_rate_end > 5.0 * mean_motion,
+        "the system starts rotating"
+    );
+    let limit = scene.material.strain_limit;
+    assert!(
+        s.peak_strain > 0.9 * limit,
+        "whole-run peak {}",
+        s.peak_strain
+    );
+    assert!(
+        s.peak_strain_orbiter_link > 0.8 * limit,
+        "orbiter link {}",
+        s.peak_strain_orbiter_link
+    );
+    assert!(
+        s.peak_strain_probe_link > 0.8 * limit,
+        "probe link {}",
+        s.peak_strain_probe_link
+    );
+    // During the pass itself the tether stays well inside the limit.
+    assert!(
+        s.peak_strain_pass < 0.75 * limit,
+        "in-pass peak {}",
+        s.peak_strain_pass
+    );
+    assert!(s.slack_events > 0);
+    assert!(s.pass_start > 0.0 && s.pass_end > s.pass_start);
+    // ρ_b = 0.9 dissipates a little of the tether's vibration energy on top of the drag work.
+    assert!(
+        s.energy_balance_rel < 0.0 && s.energy_balance_rel > -1e-4,
+        "{}",
+        s.energy_balance_rel
+    );
+}
+
+#[test]
+fn energy_balance_closes_at_rho_one() {
+    let mut spec = problems::paper_aerobraking();
+    spec.integrator.rho_b = 1.0;
+    spec.integrator.mode = StepperMode::Converged;
+    spec.integrator.tolerance = 1e-12;
+    let s = run(&spec);
+    eprintln!(
+        "rho_b 1 converged: energy balance {:.2e} of drag work {:.4e} J",
+        s.energy_balance_rel, s.drag_work
+    );
+    assert!(
+        s.energy_balance_rel.abs() < 1e-9,
+        "{}",
+        s.energy_balance_rel
+    );
+    assert!(s.drag_work < -1e9);
+}
+
+/// Wraps a drag model and counts its calls.
+struct Counting<'a> {
+    inner: &'a AtmosphericDrag,
+    calls: AtomicU64,
+}
+
+impl Aero for Counting<'_> {
+    const ACTIVE: bool = true;
+    fn evaluate(&self, x: &[V3], v: &[V3], out: &mut [DragSample], c: &mut Counters) -> usize {
+        self.calls.fetch_add(1, Ordering::Relaxed);
+        self.inner.evaluate(x, v, out, c)
+    }
+}
+
+#[test]
+fn a_scene_without_atmosphere_evaluates_no_density() {
+    // The benchmark names no atmosphere: its run never calls drag or density.
+    let s = run(&problems::paper_benchmark());
+    assert_eq!(s.counters.aero, 0);
+    assert_eq!(s.counters.density, 0);
+    assert!(s.counters.elastic > 0);
+    // The aerobraking tether with its atmosphere removed: same.
+    let s = run(&problems::six_segment_vacuum());
+    assert_eq!((s.counters.aero, s.counters.density), (0, 0));
+
+    // The counters agree with a model that counts its own calls, and are non-zero with air.
+    let spec = problems::paper_aerobraking();
+    let scene = Scene::build(&spec).unwrap();
+    let drag = scene.drag.as_ref().unwrap();
+    let counting = Counting {
+        inner: drag,
+        calls: AtomicU64::new(0),
+    };
+    let GravityChoice::J2(g) = scene.gravity else {
+        panic!()
+    };
+    let s = run_with(&scene, &g, &counting, &mut Workspace::new()).summary;
+    assert_eq!(counting.calls.load(Ordering::Relaxed), s.counters.aero);
+    assert!(s.counters.density > 0);
+    // Density is evaluated only for nodes below the limit: far fewer than nodes × calls.
+    assert!(
+        s.counters.density < s.counters.aero * s.nodes / 2,
+        "{:?}",
+        s.counters
+    );
+}
+
+#[test]
+fn delta_apoapse_and_pass_strain_are_well_conditioned_whole_run_peaks_are_not() {
+    let base = run(&problems::paper_aerobraking());
+    let moved = run(&scene_with(
+        problems::PAPER_AEROBRAKING,
+        &[("orbit.periapse_altitude_m", "200000.000001")],
+    ));
+    let rel = |a: f64, b: f64| ((a - b) / a).abs();
+    let d0 = base.apoapse_end - base.apoapse_start;
+    let d1 = moved.apoapse_end - moved.apoapse_start;
+    eprintln!(
+        "1 um periapse change: delta apoapse {:.1e} rel, in-pass peak {:.1e} rel, whole-run peak {:.1e} rel, slack events {} vs {}",
+        rel(d0, d1),
+        rel(base.peak_strain_pass, moved.peak_strain_pass),
+        rel(base.peak_strain, moved.peak_strain),
+        base.slack_events,
+        moved.slack_events
+    );
+    assert!(rel(d0, d1) < 1e-7);
+    assert!(rel(base.peak_strain_pass, moved.peak_strain_pass) < 1e-9);
+}
