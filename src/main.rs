@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use aerotether::campaign::{CampaignError, cli};
 use aerotether::error::SpecError;
 use aerotether::run::run_scene;
 use aerotether::scene::{Scene, SceneSpec, paths};
@@ -40,12 +41,84 @@ enum Command {
     },
     /// Print the run table's columns (name, type, unit, meaning) as markdown.
     Schema,
+    /// Run a campaign (or one shard of it) into DIR/campaign.json and DIR/runs/part-*.parquet.
+    ///
+    /// Exit codes: 0 done (failed runs are rows, not errors), 1 I/O error, 2 invalid input or a
+    /// DIR that holds another campaign (or rows, without --resume), 130 interrupted.
+    Campaign {
+        /// Campaign file (TOML).
+        spec: PathBuf,
+        /// Output directory [default: out/NAME].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads [default: available cores].
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Run only the run ids missing from DIR (after a kill, a Ctrl-C or a failed shard).
+        #[arg(long)]
+        resume: bool,
+        /// Run only shard K of N (run ids with id % N == K), e.g. --shard 0/4.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+        /// No progress and no summary (errors only).
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Validate a campaign file; print its runs, axes, dispersions and a cost estimate.
+    Check {
+        /// Campaign file (TOML).
+        spec: PathBuf,
+        /// Threads assumed for the wall-time estimate [default: available cores].
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Report a campaign directory: runs done, missing run ids, duplicates, failures by status.
+    ///
+    /// Exit codes: 0 complete (every run id exactly once), 1 incomplete, 2 error.
+    Status {
+        /// Campaign output directory.
+        dir: PathBuf,
+    },
+    /// Write a Slurm job-array script (one task per shard) and optionally submit it.
+    Slurm {
+        /// Campaign file (TOML).
+        spec: PathBuf,
+        /// Campaign output directory (shared by all tasks).
+        #[arg(long)]
+        out: PathBuf,
+        /// Number of shards = array tasks.
+        #[arg(long)]
+        shards: u64,
+        /// Submit with `sbatch --parsable` and print the job id as the last line.
+        #[arg(long)]
+        submit: bool,
+        /// Slurm partition.
+        #[arg(long)]
+        partition: Option<String>,
+        /// Time limit per task.
+        #[arg(long, default_value = "01:00:00")]
+        time: String,
+        /// CPUs (= worker threads) per task.
+        #[arg(long, default_value_t = 1)]
+        cpus_per_task: u32,
+    },
 }
 
 /// Errors the command line reports: bad input (exit 2) or anything else (exit 1).
 enum CliError {
     Input(SpecError),
     Other(anyhow::Error),
+    /// A message and its exit code.
+    Exit(u8, String),
+}
+
+impl From<CampaignError> for CliError {
+    fn from(e: CampaignError) -> Self {
+        match e {
+            CampaignError::Spec(e) => CliError::Input(e),
+            other => CliError::Exit(other.exit_code(), other.to_string()),
+        }
+    }
 }
 
 impl From<SpecError> for CliError {
@@ -79,6 +152,10 @@ fn main() -> ExitCode {
             eprintln!("error: {e:#}");
             ExitCode::from(1)
         }
+        Err(CliError::Exit(code, message)) => {
+            eprintln!("error: {message}");
+            ExitCode::from(code)
+        }
     }
 }
 
@@ -97,6 +174,44 @@ fn dispatch(cmd: Command) -> Result<ExitCode, CliError> {
             );
             Ok(ExitCode::SUCCESS)
         }
+        Command::Campaign {
+            spec,
+            out,
+            threads,
+            resume,
+            shard,
+            quiet,
+        } => Ok(ExitCode::from(cli::campaign(&cli::CampaignArgs {
+            spec,
+            out,
+            threads,
+            resume,
+            shard,
+            quiet,
+        })?)),
+        Command::Check { spec, threads } => Ok(ExitCode::from(cli::check(&spec, threads)?)),
+        // Any error of `status` is exit 2 (1 means "incomplete").
+        Command::Status { dir } => match cli::status_cmd(&dir) {
+            Ok(code) => Ok(ExitCode::from(code)),
+            Err(e) => Err(CliError::Exit(2, e.to_string())),
+        },
+        Command::Slurm {
+            spec,
+            out,
+            shards,
+            submit,
+            partition,
+            time,
+            cpus_per_task,
+        } => Ok(ExitCode::from(cli::slurm(&cli::SlurmArgs {
+            spec,
+            out,
+            shards,
+            submit,
+            partition,
+            time,
+            cpus_per_task,
+        })?)),
     }
 }
 

@@ -1,0 +1,257 @@
+//! `aerotether check`: a readable description of a validated campaign and an estimate of its
+//! cost, from the scenes of a few sample runs (node-steps) and one timed calibration run.
+
+use std::fmt::Write as _;
+use std::time::Instant;
+
+use super::expand::expand;
+use super::spec::{Campaign, show};
+use crate::run::run_scene;
+use crate::scene::Scene;
+use crate::stepper::genalpha::Workspace;
+
+/// Scenes sampled for the node-step average.
+const SAMPLE_RUNS: u64 = 64;
+/// Most node-steps timed by the calibration run (the scene is cut short beyond).
+const CALIBRATION_BUDGET: u64 = 2_000_000;
+
+/// A sampled run's scene size.
+#[derive(Debug, Clone)]
+pub struct SampleScene {
+    /// Run id.
+    pub run_id: u64,
+    /// Nodes, steps and step, or why the scene is invalid.
+    pub scene: Result<(usize, u64, f64), String>,
+}
+
+/// The cost estimate.
+#[derive(Debug, Clone)]
+pub struct Estimate {
+    /// First, middle and last run.
+    pub shown: Vec<SampleScene>,
+    /// Runs whose scenes were sampled.
+    pub sampled: u64,
+    /// Of those, invalid.
+    pub sampled_invalid: u64,
+    /// Mean node-steps per (valid) run.
+    pub mean_node_steps: f64,
+    /// Estimated node-steps of the whole campaign.
+    pub total_node_steps: f64,
+    /// Calibration: (run id, node-steps run, wall seconds, whether cut short).
+    pub calibration: Option<(u64, u64, f64, bool)>,
+    /// Estimated CPU seconds.
+    pub cpu_seconds: Option<f64>,
+    /// Estimated wall seconds on `threads`.
+    pub wall_seconds: Option<f64>,
+    /// Threads assumed.
+    pub threads: usize,
+}
+
+fn scene_of(c: &Campaign, run_id: u64) -> Result<Scene, String> {
+    let p = expand(c, run_id);
+    match p.spec {
+        Ok(s) => Scene::build(&s).map_err(|e| e.to_string()),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
+/// Samples scenes and times one calibration run.
+pub fn estimate(c: &Campaign, threads: usize) -> Estimate {
+    let n = c.run_count;
+    let mut shown_ids = vec![0, n / 2, n.saturating_sub(1)];
+    shown_ids.dedup();
+    let shown: Vec<SampleScene> = shown_ids
+        .iter()
+        .filter(|&&id| id < n)
+        .map(|&id| SampleScene {
+            run_id: id,
+            scene: scene_of(c, id).map(|s| (s.nodes(), s.steps, s.dt)),
+        })
+        .collect();
+
+    let k = SAMPLE_RUNS.min(n);
+    let mut total = 0.0;
+    let mut valid = 0u64;
+    let mut invalid = 0u64;
+    let mut calib_scene: Option<(u64, Scene)> = None;
+    for i in 0..k {
+        let id = if k <= 1 { 0 } else { i * (n - 1) / (k - 1) };
+        match scene_of(c, id) {
+            Ok(s) => {
+                total += (s.nodes() as u64 * s.steps) as f64;
+                valid += 1;
+                if calib_scene.is_none() {
+                    calib_scene = Some((id, s));
+                }
+            }
+            Err(_) => invalid += 1,
+        }
+    }
+    let mean = if valid > 0 { total / valid as f64 } else { 0.0 };
+    let total_node_steps = mean * n as f64 * (valid as f64 / k.max(1) as f64);
+
+    let calibration = calib_scene.map(|(id, mut s)| {
+        let full = s.nodes() as u64 * s.steps;
+        let cut = full > CALIBRATION_BUDGET;
+        if cut {
+            s.steps = (CALIBRATION_BUDGET / s.nodes() as u64).max(1);
+        }
+        s.timeseries_every = 0;
+        let mut ws = Workspace::new();
+        let t = Instant::now();
+        let out = run_scene(&s, &mut ws);
+        let wall = t.elapsed().as_secs_f64();
+        (id, s.nodes() as u64 * out.summary.steps.max(1), wall, cut)
+    });
+    let per_node_step = calibration.map(|(_, ns, wall, _)| wall / ns as f64);
+    let cpu = per_node_step.map(|t| t * total_node_steps);
+    Estimate {
+        shown,
+        sampled: k,
+        sampled_invalid: invalid,
+        mean_node_steps: mean,
+        total_node_steps,
+        calibration,
+        cpu_seconds: cpu,
+        wall_seconds: cpu.map(|c| c / threads.max(1) as f64),
+        threads,
+    }
+}
+
+fn duration(s: f64) -> String {
+    if s < 1.0 {
+        format!("{:.1} ms", s * 1e3)
+    } else if s < 120.0 {
+        format!("{s:.1} s")
+    } else if s < 7200.0 {
+        format!("{:.1} min", s / 60.0)
+    } else {
+        format!("{:.1} h", s / 3600.0)
+    }
+}
+
+/// The campaign as `check` prints it.
+pub fn describe(c: &Campaign) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "campaign     {} (spec hash {})", c.name, c.spec_hash);
+    match &c.base_path {
+        Some(p) => {
+            let _ = writeln!(s, "base scene   {}", p.display());
+        }
+        None => {
+            let _ = writeln!(s, "base scene   inline [base_scene]");
+        }
+    }
+    let _ = writeln!(
+        s,
+        "runs         {} = {} grid points x {} samples ({})",
+        c.run_count,
+        c.grid_points,
+        c.samples,
+        c.kind()
+    );
+    let _ = writeln!(s, "seed         {}", c.spec.seed);
+    for (p, v) in &c.fixed {
+        let _ = writeln!(s, "set          {p} = {}", show(v));
+    }
+    for (i, a) in c.axes.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "axes[{i}]      {} -> column {}: {} values ({:?}), {} .. {}{}",
+            a.path,
+            a.column,
+            a.values.len(),
+            a.kind,
+            a.values.first().map(show).unwrap_or_default(),
+            a.values.last().map(show).unwrap_or_default(),
+            a.zip
+                .as_ref()
+                .map(|z| format!(", zip {z:?}"))
+                .unwrap_or_default()
+        );
+    }
+    for (i, d) in c.dispersions.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "dispersion {i} {} -> column {}: {} {}{}",
+            d.path,
+            d.column,
+            d.apply.as_str(),
+            d.law.describe(),
+            if d.integer { " (rounded)" } else { "" }
+        );
+    }
+    let _ = writeln!(
+        s,
+        "columns      {} (run_id, grid_index, sample, {} parameters, {} summary)",
+        c.columns.len(),
+        c.params.len(),
+        c.columns.len() - 3 - c.params.len()
+    );
+    let _ = writeln!(
+        s,
+        "batching     {} rows per part file, or every {} s",
+        c.batch_rows, c.flush_seconds
+    );
+    s
+}
+
+impl Estimate {
+    /// The estimate as `check` prints it.
+    pub fn render(&self) -> String {
+        let mut s = String::new();
+        for sc in &self.shown {
+            match &sc.scene {
+                Ok((nodes, steps, dt)) => {
+                    let _ = writeln!(
+                        s,
+                        "run {:<8} {nodes} nodes, {steps} steps of {dt:.4} s ({:.3e} node-steps)",
+                        sc.run_id,
+                        (*nodes as u64 * steps) as f64
+                    );
+                }
+                Err(e) => {
+                    let _ = writeln!(s, "run {:<8} invalid parameters: {e}", sc.run_id);
+                }
+            }
+        }
+        if self.sampled_invalid > 0 {
+            let _ = writeln!(
+                s,
+                "sampled      {} of {} sampled runs have invalid parameters (they become invalid_parameters rows)",
+                self.sampled_invalid, self.sampled
+            );
+        }
+        let _ = writeln!(
+            s,
+            "cost         {:.3e} node-steps in all ({:.3e} per run, from {} sampled runs)",
+            self.total_node_steps, self.mean_node_steps, self.sampled
+        );
+        match (self.calibration, self.cpu_seconds, self.wall_seconds) {
+            (Some((id, ns, wall, cut)), Some(cpu), Some(w)) => {
+                let _ = writeln!(
+                    s,
+                    "calibration  run {id}: {ns} node-steps in {:.4} s ({:.1} ns per node-step{})",
+                    wall,
+                    wall / ns as f64 * 1e9,
+                    if cut {
+                        ", first part of the run only"
+                    } else {
+                        ""
+                    }
+                );
+                let _ = writeln!(
+                    s,
+                    "estimate     {} CPU, {} wall on {} threads",
+                    duration(cpu),
+                    duration(w),
+                    self.threads
+                );
+            }
+            _ => {
+                let _ = writeln!(s, "estimate     (no valid sample scene to time)");
+            }
+        }
+        s
+    }
+}

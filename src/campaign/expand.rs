@@ -1,0 +1,238 @@
+//! Expansion: run id → the run's scene and parameter cells, a pure function of the campaign.
+//!
+//! **Run-id order.** `run_id = grid_index × K + sample`, with K the Monte-Carlo samples per grid
+//! point (1 without Monte Carlo) and `sample` in `0..K`. `grid_index` enumerates the product of
+//! the axes row-major in the order the axes are listed: the first axis varies slowest, the last
+//! fastest. Axes sharing a `zip` label step together and count as one factor, placed where the
+//! first of them is listed.
+//!
+//! **Random streams.** Run `run_id` draws from ChaCha8 seeded with the campaign seed
+//! (`seed_from_u64(seed)`) on stream `run_id` (`set_stream(run_id)`), one draw after the other in
+//! the order the dispersions are listed. Nothing else feeds the stream, so any subset of runs
+//! (a shard, a resume, a single run re-expanded for debugging) gets identical parameters.
+
+use rand::SeedableRng;
+use rand::rngs::ChaCha8Rng;
+
+use super::spec::{Apply, Campaign};
+use crate::error::SpecError;
+use crate::scene::{SceneSpec, paths};
+use crate::table::Value;
+
+/// One expanded run.
+#[derive(Debug, Clone)]
+pub struct RunParams {
+    /// Run id.
+    pub run_id: u64,
+    /// Grid point.
+    pub grid_index: u64,
+    /// Sample at the grid point.
+    pub sample: u64,
+    /// The run's full scene tree.
+    pub tree: toml::Value,
+    /// The run's parameter cells, in [`Campaign::params`] order.
+    pub cells: Vec<Value>,
+    /// The deserialised and validated scene spec, or why the parameters are invalid.
+    pub spec: Result<SceneSpec, SpecError>,
+}
+
+/// The random stream of a run.
+pub fn rng_for(seed: u64, run_id: u64) -> ChaCha8Rng {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(run_id);
+    rng
+}
+
+/// Index into each product factor of a grid point (row-major, first factor slowest).
+pub fn grid_coordinates(c: &Campaign, grid_index: u64) -> Vec<usize> {
+    let mut coords = vec![0usize; c.factor_lens.len()];
+    let mut rest = grid_index;
+    for (k, &n) in c.factor_lens.iter().enumerate().rev() {
+        coords[k] = (rest % n) as usize;
+        rest /= n;
+    }
+    coords
+}
+
+/// The scene tree of a grid point: the base with every axis value applied.
+pub fn grid_tree(c: &Campaign, grid_index: u64) -> toml::Value {
+    let mut tree = c.base_tree.clone();
+    for (factor, &k) in c.factors.iter().zip(&grid_coordinates(c, grid_index)) {
+        for &i in factor {
+            let a = &c.axes[i];
+            // Paths were checked during validation; a set cannot fail on the same base.
+            let _ = paths::set(&mut tree, &a.path, a.values[k].clone());
+        }
+    }
+    tree
+}
+
+fn number(v: Option<&toml::Value>) -> Option<f64> {
+    match v {
+        Some(toml::Value::Float(f)) => Some(*f),
+        Some(toml::Value::Integer(i)) => Some(*i as f64),
+        _ => None,
+    }
+}
+
+/// Expands one run: grid values, then the Monte-Carlo draws, then the scene spec.
+pub fn expand(c: &Campaign, run_id: u64) -> RunParams {
+    let grid_index = run_id / c.samples;
+    let sample = run_id % c.samples;
+    let mut tree = grid_tree(c, grid_index);
+    let mut problem: Option<SpecError> = None;
+    if !c.dispersions.is_empty() {
+        let mut rng = rng_for(c.spec.seed, run_id);
+        for (i, d) in c.dispersions.iter().enumerate() {
+            let draw = d.law.sample(&mut rng);
+            let current = number(paths::get(&tree, &d.path));
+            let value = match (d.apply, current) {
+                (Apply::Absolute, _) => draw,
+                (Apply::Offset, Some(v)) => v + draw,
+                (Apply::Factor, Some(v)) => v * draw,
+                (_, None) => {
+                    problem.get_or_insert_with(|| {
+                        SpecError::new(
+                            format!("monte_carlo.dispersions[{i}]"),
+                            &d.path,
+                            "a parameter with a value to offset or scale",
+                        )
+                    });
+                    continue;
+                }
+            };
+            let cell = if d.integer && value.is_finite() && value.abs() < 9.0e18 {
+                toml::Value::Integer(value.round() as i64)
+            } else {
+                toml::Value::Float(value)
+            };
+            let _ = paths::set(&mut tree, &d.path, cell);
+        }
+    }
+    let cells = c
+        .params
+        .iter()
+        .map(|p| paths::cell(&tree, &p.path, p.dtype))
+        .collect();
+    let spec = match problem {
+        Some(e) => Err(e),
+        None => SceneSpec::from_toml_value(tree.clone()),
+    };
+    RunParams {
+        run_id,
+        grid_index,
+        sample,
+        tree,
+        cells,
+        spec,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const BASE: &str = r#"
+[orbiter]
+mass_kg = 1000.0
+[probe]
+mass_kg = 500.0
+[tether]
+length_m = 1000.0
+diameter_m = 0.002
+segments = 2
+[orbit]
+periapse_altitude_m = 200000.0
+eccentricity = 0.1
+[run]
+duration_s = 10.0
+"#;
+
+    fn campaign(extra: &str) -> Campaign {
+        let mut text = String::from("name = \"t\"\nseed = 5\n");
+        text.push_str(extra);
+        text.push_str("\n[base_scene]\n");
+        // Inline base: re-root the base scene's tables under base_scene.
+        for line in BASE.lines() {
+            if let Some(t) = line.strip_prefix('[') {
+                text.push_str(&format!("[base_scene.{t}\n"));
+            } else {
+                text.push_str(line);
+                text.push('\n');
+            }
+        }
+        Campaign::from_text(&text, None).unwrap()
+    }
+
+    #[test]
+    fn row_major_with_zip_and_samples() {
+        let c = campaign(
+            r#"
+[[axes]]
+path = "tether.length_m"
+values = [1000.0, 2000.0]
+[[axes]]
+path = "tether.segments"
+values = [2, 3, 4]
+zip = "z"
+[[axes]]
+path = "probe.mass_kg"
+values = [100, 200, 300]
+zip = "z"
+[monte_carlo]
+samples = 2
+[[monte_carlo.dispersions]]
+path = "orbit.periapse_altitude_m"
+distribution = "normal"
+apply = "offset"
+mean = 0.0
+sigma = 100.0
+"#,
+        );
+        assert_eq!(c.grid_points, 6);
+        assert_eq!(c.run_count, 12);
+        let p = expand(&c, 9); // grid 4 = (length 1, zip 1), sample 1
+        assert_eq!((p.grid_index, p.sample), (4, 1));
+        assert_eq!(
+            paths::get(&p.tree, "tether.length_m"),
+            Some(&toml::Value::Float(2000.0))
+        );
+        assert_eq!(
+            paths::get(&p.tree, "tether.segments"),
+            Some(&toml::Value::Integer(3))
+        );
+        assert_eq!(
+            paths::get(&p.tree, "probe.mass_kg"),
+            Some(&toml::Value::Float(200.0))
+        );
+        // Same stream whenever expanded; different runs differ.
+        let again = expand(&c, 9);
+        assert_eq!(p.tree, again.tree);
+        assert_ne!(
+            paths::get(&expand(&c, 8).tree, "orbit.periapse_altitude_m"),
+            paths::get(&p.tree, "orbit.periapse_altitude_m")
+        );
+    }
+
+    #[test]
+    fn integer_paths_get_integers() {
+        let c = campaign(
+            r#"
+[[axes]]
+path = "tether.segments"
+linspace = { start = 2, stop = 5, num = 3 }
+"#,
+        );
+        let v: Vec<_> = (0..3)
+            .map(|i| paths::get(&expand(&c, i).tree, "tether.segments").cloned())
+            .collect();
+        assert_eq!(
+            v,
+            vec![
+                Some(toml::Value::Integer(2)),
+                Some(toml::Value::Integer(4)),
+                Some(toml::Value::Integer(5))
+            ]
+        );
+    }
+}

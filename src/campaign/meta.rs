@@ -1,0 +1,202 @@
+//! `DIR/campaign.json`: what a campaign directory holds (spec text, hash, seed, version, counts),
+//! written atomically, and the guard that keeps two different campaigns out of one directory.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::CampaignError;
+use super::spec::{Campaign, show};
+
+/// File name of the campaign description inside the output directory.
+pub const META_FILE: &str = "campaign.json";
+
+/// Version of this binary, written to `campaign.json` and every part file.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// One axis in `campaign.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AxisMeta {
+    /// Scene key path.
+    pub path: String,
+    /// Column name.
+    pub column: String,
+    /// `values`, `linspace` or `logspace`.
+    pub kind: String,
+    /// Number of values.
+    pub n: u64,
+    /// First value (as TOML).
+    pub first: String,
+    /// Last value (as TOML).
+    pub last: String,
+    /// Zip label.
+    #[serde(default)]
+    pub zip: Option<String>,
+}
+
+/// One dispersion in `campaign.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DispersionMeta {
+    /// Scene key path.
+    pub path: String,
+    /// Column name.
+    pub column: String,
+    /// The law, in words.
+    pub law: String,
+    /// `offset`, `factor` or `absolute`.
+    pub apply: String,
+}
+
+/// The contents of `campaign.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CampaignMeta {
+    /// Campaign name.
+    pub name: String,
+    /// The campaign file exactly as given.
+    pub spec_text: String,
+    /// SHA-256 hex of the campaign text and the resolved base scene text.
+    pub spec_hash: String,
+    /// Campaign seed.
+    pub seed: u64,
+    /// Version of the binary that started the campaign.
+    pub aerotether_version: String,
+    /// Runs 0..run_count.
+    pub run_count: u64,
+    /// Grid points.
+    pub grid_points: u64,
+    /// Samples per grid point.
+    pub samples: u64,
+    /// `grid` or `monte_carlo`.
+    pub kind: String,
+    /// Column names of the varied and dispersed parameters.
+    pub varied: Vec<String>,
+    /// Strain limit of the base scene's material.
+    pub strain_limit: f64,
+    /// The grid axes.
+    pub axes: Vec<AxisMeta>,
+    /// The dispersions.
+    #[serde(default)]
+    pub dispersions: Vec<DispersionMeta>,
+    /// The base scene file's text (empty for an inline base scene).
+    #[serde(default)]
+    pub base_scene_text: String,
+}
+
+impl CampaignMeta {
+    /// The description of a campaign.
+    pub fn of(c: &Campaign) -> CampaignMeta {
+        CampaignMeta {
+            name: c.name.clone(),
+            spec_text: c.spec_text.clone(),
+            spec_hash: c.spec_hash.clone(),
+            seed: c.spec.seed,
+            aerotether_version: VERSION.to_string(),
+            run_count: c.run_count,
+            grid_points: c.grid_points,
+            samples: c.samples,
+            kind: c.kind().to_string(),
+            varied: c.varied(),
+            strain_limit: c.strain_limit,
+            axes: c
+                .axes
+                .iter()
+                .map(|a| AxisMeta {
+                    path: a.path.clone(),
+                    column: a.column.clone(),
+                    kind: format!("{:?}", a.kind).to_lowercase(),
+                    n: a.values.len() as u64,
+                    first: a.values.first().map(show).unwrap_or_default(),
+                    last: a.values.last().map(show).unwrap_or_default(),
+                    zip: a.zip.clone(),
+                })
+                .collect(),
+            dispersions: c
+                .dispersions
+                .iter()
+                .map(|d| DispersionMeta {
+                    path: d.path.clone(),
+                    column: d.column.clone(),
+                    law: d.law.describe(),
+                    apply: d.apply.as_str().to_string(),
+                })
+                .collect(),
+            base_scene_text: c.base_text.clone(),
+        }
+    }
+}
+
+/// Path of `campaign.json` in `dir`.
+pub fn meta_path(dir: &Path) -> PathBuf {
+    dir.join(META_FILE)
+}
+
+/// Reads `DIR/campaign.json`.
+pub fn read(dir: &Path) -> Result<CampaignMeta, CampaignError> {
+    let p = meta_path(dir);
+    let text = std::fs::read_to_string(&p).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::NotFound {
+            CampaignError::Refused(format!(
+                "{} is not a campaign directory (no {META_FILE})",
+                dir.display()
+            ))
+        } else {
+            CampaignError::Io(format!("cannot read {}: {e}", p.display()))
+        }
+    })?;
+    serde_json::from_str(&text)
+        .map_err(|e| CampaignError::Io(format!("{} is not a valid {META_FILE}: {e}", p.display())))
+}
+
+/// Writes `value` to `path` through a temporary file in the same directory and a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    {
+        use std::io::Write;
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+    }
+    std::fs::rename(&tmp, path)
+}
+
+/// Creates `dir` (and `dir/runs`) and writes `campaign.json`, or checks that the one there
+/// describes the same campaign (same spec hash).
+pub fn prepare_dir(dir: &Path, c: &Campaign) -> Result<CampaignMeta, CampaignError> {
+    let io = |what: &str, p: &Path, e: std::io::Error| {
+        CampaignError::Io(format!("cannot {what} {}: {e}", p.display()))
+    };
+    std::fs::create_dir_all(dir.join(super::sink::RUNS_DIR))
+        .map_err(|e| io("create", &dir.join(super::sink::RUNS_DIR), e))?;
+    let p = meta_path(dir);
+    let mine = CampaignMeta::of(c);
+    if p.exists() {
+        let theirs = read(dir)?;
+        check_same(dir, &theirs, c)?;
+        return Ok(theirs);
+    }
+    let json = serde_json::to_string_pretty(&mine).map_err(|e| CampaignError::Io(e.to_string()))?;
+    write_atomic(&p, json.as_bytes()).map_err(|e| io("write", &p, e))?;
+    // Another process (a shard started at the same moment) may have written it first: the
+    // rename replaced theirs with identical content, or ours holds a different campaign.
+    let theirs = read(dir)?;
+    check_same(dir, &theirs, c)?;
+    Ok(theirs)
+}
+
+/// Refuses a directory holding another campaign.
+pub fn check_same(dir: &Path, theirs: &CampaignMeta, c: &Campaign) -> Result<(), CampaignError> {
+    if theirs.spec_hash != c.spec_hash {
+        return Err(CampaignError::Refused(format!(
+            "{} holds campaign {}, this spec is {}; use another --out or delete {}",
+            dir.display(),
+            theirs.spec_hash,
+            c.spec_hash,
+            dir.display()
+        )));
+    }
+    Ok(())
+}

@@ -1,0 +1,261 @@
+//! Scanning a campaign directory's part files: which run ids are there (and how often), which
+//! statuses, and where a shard's next part file number starts.
+//!
+//! Only complete files count: a part file exists under its `.parquet` name only after it was
+//! written in full and renamed, so the `.parquet.tmp` a killed process leaves behind is never
+//! mistaken for finished rows; [`remove_stale_tmp`] deletes a shard's own leftovers (never
+//! another shard's, which may be writing right now). Every part file's `spec_hash` must be the
+//! campaign's.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::path::{Path, PathBuf};
+
+use arrow_array::{Array, StringArray, UInt64Array};
+use parquet::arrow::ProjectionMask;
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+
+use super::CampaignError;
+use super::shard::Shard;
+use super::sink::parse_part_name;
+
+/// How often each run id occurs, as two bit sets (seen once, seen again).
+#[derive(Debug, Clone, Default)]
+pub struct IdCounts {
+    run_count: u64,
+    seen: Vec<u64>,
+    again: Vec<u64>,
+    /// Rows whose run id is ≥ the run count.
+    pub out_of_range: u64,
+    /// Rows read.
+    pub rows: u64,
+}
+
+impl IdCounts {
+    /// Empty counts for ids `0..run_count`.
+    pub fn new(run_count: u64) -> Self {
+        let words = run_count.div_ceil(64) as usize;
+        IdCounts {
+            run_count,
+            seen: vec![0; words],
+            again: vec![0; words],
+            out_of_range: 0,
+            rows: 0,
+        }
+    }
+
+    /// Counts one row.
+    pub fn add(&mut self, id: u64) {
+        self.rows += 1;
+        if id >= self.run_count {
+            self.out_of_range += 1;
+            return;
+        }
+        let (w, b) = ((id / 64) as usize, 1u64 << (id % 64));
+        if self.seen[w] & b != 0 {
+            self.again[w] |= b;
+        }
+        self.seen[w] |= b;
+    }
+
+    /// Whether `id` is present.
+    pub fn contains(&self, id: u64) -> bool {
+        id < self.run_count && self.seen[(id / 64) as usize] & (1 << (id % 64)) != 0
+    }
+
+    /// Whether `id` occurs more than once.
+    pub fn duplicated(&self, id: u64) -> bool {
+        id < self.run_count && self.again[(id / 64) as usize] & (1 << (id % 64)) != 0
+    }
+
+    /// Distinct ids present.
+    pub fn distinct(&self) -> u64 {
+        self.seen.iter().map(|w| w.count_ones() as u64).sum()
+    }
+
+    /// Ids present more than once, ascending.
+    pub fn duplicates(&self) -> impl Iterator<Item = u64> + '_ {
+        (0..self.run_count).filter(|&id| self.duplicated(id))
+    }
+
+    /// Ids missing, ascending.
+    pub fn missing(&self) -> impl Iterator<Item = u64> + '_ {
+        (0..self.run_count).filter(|&id| !self.contains(id))
+    }
+}
+
+/// What a directory's part files hold.
+#[derive(Debug, Clone, Default)]
+pub struct Scan {
+    /// Complete part files, sorted by name.
+    pub files: Vec<PathBuf>,
+    /// Run-id occurrences.
+    pub ids: IdCounts,
+    /// Rows by status (when asked for).
+    pub statuses: BTreeMap<String, u64>,
+}
+
+/// Complete part files (`*.parquet`) in `runs_dir`, sorted by name.
+pub fn part_files(runs_dir: &Path) -> Result<Vec<PathBuf>, CampaignError> {
+    let mut files = Vec::new();
+    let entries = match std::fs::read_dir(runs_dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(files),
+        Err(e) => {
+            return Err(CampaignError::Io(format!(
+                "cannot list {}: {e}",
+                runs_dir.display()
+            )));
+        }
+    };
+    for entry in entries {
+        let entry = entry.map_err(|e| CampaignError::Io(e.to_string()))?;
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if name.ends_with(".parquet") && !name.starts_with(['.', '_']) {
+            files.push(entry.path());
+        }
+    }
+    files.sort();
+    Ok(files)
+}
+
+/// Reads `run_id` (and `status`) of every complete part file. With `spec_hash`, a file written
+/// for another campaign is an error.
+pub fn scan(
+    runs_dir: &Path,
+    run_count: u64,
+    spec_hash: Option<&str>,
+    with_status: bool,
+) -> Result<Scan, CampaignError> {
+    let files = part_files(runs_dir)?;
+    let mut ids = IdCounts::new(run_count);
+    let mut statuses = BTreeMap::new();
+    for f in &files {
+        read_part(f, spec_hash, with_status, &mut ids, &mut statuses).map_err(|e| match e {
+            CampaignError::Io(m) => CampaignError::Io(format!(
+                "cannot read part file {}: {m} (move it out of the directory to continue)",
+                f.display()
+            )),
+            other => other,
+        })?;
+    }
+    Ok(Scan {
+        files,
+        ids,
+        statuses,
+    })
+}
+
+fn read_part(
+    path: &Path,
+    spec_hash: Option<&str>,
+    with_status: bool,
+    ids: &mut IdCounts,
+    statuses: &mut BTreeMap<String, u64>,
+) -> Result<(), CampaignError> {
+    let io = |e: &dyn std::fmt::Display| CampaignError::Io(e.to_string());
+    let file = File::open(path).map_err(|e| io(&e))?;
+    let builder = ParquetRecordBatchReaderBuilder::try_new(file).map_err(|e| io(&e))?;
+    if let Some(want) = spec_hash {
+        let kv = builder.metadata().file_metadata().key_value_metadata();
+        let got = kv
+            .and_then(|kv| kv.iter().find(|k| k.key == "spec_hash"))
+            .and_then(|k| k.value.clone())
+            .unwrap_or_default();
+        if got != want {
+            return Err(CampaignError::Refused(format!(
+                "part file {} belongs to campaign {}, not {want}",
+                path.display(),
+                if got.is_empty() { "(none)" } else { &got }
+            )));
+        }
+    }
+    let schema = builder.schema().clone();
+    let id_col = schema
+        .index_of("run_id")
+        .map_err(|_| io(&"no run_id column"))?;
+    let status_col = if with_status {
+        schema.index_of("status").ok()
+    } else {
+        None
+    };
+    let mut roots = vec![id_col];
+    roots.extend(status_col);
+    let mask = ProjectionMask::roots(builder.parquet_schema(), roots);
+    let reader = builder.with_projection(mask).build().map_err(|e| io(&e))?;
+    for batch in reader {
+        let batch = batch.map_err(|e| io(&e))?;
+        let id = batch
+            .column_by_name("run_id")
+            .and_then(|c| c.as_any().downcast_ref::<UInt64Array>())
+            .ok_or_else(|| io(&"run_id is not a uint64 column"))?;
+        for v in id.values() {
+            ids.add(*v);
+        }
+        if status_col.is_some()
+            && let Some(s) = batch
+                .column_by_name("status")
+                .and_then(|c| c.as_any().downcast_ref::<StringArray>())
+        {
+            for i in 0..s.len() {
+                *statuses.entry(s.value(i).to_string()).or_insert(0) += 1;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Next free part-file number of `shard` in `runs_dir`: one past the highest, counting
+/// temporary files too.
+pub fn next_seq(runs_dir: &Path, shard: Shard) -> Result<u64, CampaignError> {
+    let mut next = 0;
+    if let Ok(entries) = std::fs::read_dir(runs_dir) {
+        for entry in entries.flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            if let Some((s, seq)) = parse_part_name(&name)
+                && s == shard
+            {
+                next = next.max(seq + 1);
+            }
+        }
+    }
+    Ok(next)
+}
+
+/// Deletes `shard`'s leftover `.parquet.tmp` files (a killed writer's); returns how many.
+pub fn remove_stale_tmp(runs_dir: &Path, shard: Shard) -> Result<usize, CampaignError> {
+    let mut removed = 0;
+    if let Ok(entries) = std::fs::read_dir(runs_dir) {
+        for entry in entries.flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            if name.ends_with(".tmp")
+                && let Some((s, _)) = parse_part_name(&name)
+                && s == shard
+            {
+                std::fs::remove_file(entry.path()).map_err(|e| {
+                    CampaignError::Io(format!("cannot remove {}: {e}", entry.path().display()))
+                })?;
+                removed += 1;
+            }
+        }
+    }
+    Ok(removed)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn counts() {
+        let mut c = IdCounts::new(130);
+        for id in [0, 5, 5, 129, 200] {
+            c.add(id);
+        }
+        assert_eq!(c.distinct(), 3);
+        assert!(c.duplicated(5));
+        assert_eq!(c.out_of_range, 1);
+        assert_eq!(c.duplicates().collect::<Vec<_>>(), vec![5]);
+        assert_eq!(c.missing().count(), 127);
+    }
+}

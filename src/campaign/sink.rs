@@ -1,0 +1,167 @@
+//! The row sink: rows buffered into a [`Table`] and written as Parquet part files
+//! `DIR/runs/part-s{K:03}of{N:03}-{seq:06}.parquet`.
+//!
+//! Each part file is written to a temporary name and renamed when complete
+//! ([`crate::table::write_parquet`]), so a file under its final name is always whole. The shard
+//! tag keeps shards from colliding in one directory; `seq` continues after the highest sequence
+//! number that shard already has (temporary leftovers included), so a resume never reuses a
+//! name. Every file carries the campaign's spec hash, name and the binary's version as Parquet
+//! key-value metadata, and every column its unit in the field metadata.
+
+use std::path::{Path, PathBuf};
+
+use super::shard::Shard;
+use crate::table::{ColumnSpec, Table, Value, write_parquet};
+
+/// Sub-directory of the output directory that holds the part files.
+pub const RUNS_DIR: &str = "runs";
+
+/// Name of part file `seq` of a shard.
+pub fn part_file_name(shard: Shard, seq: u64) -> String {
+    format!("part-{}-{seq:06}.parquet", shard.tag())
+}
+
+/// Parses a part-file name (also with a `.tmp` suffix) into (shard, seq).
+pub fn parse_part_name(name: &str) -> Option<(Shard, u64)> {
+    let stem = name
+        .strip_suffix(".parquet.tmp")
+        .or_else(|| name.strip_suffix(".parquet"))?;
+    let rest = stem.strip_prefix("part-s")?;
+    let (k, rest) = rest.split_once("of")?;
+    let (n, seq) = rest.split_once('-')?;
+    let shard = Shard {
+        index: k.parse().ok()?,
+        count: n.parse().ok()?,
+    };
+    Some((shard, seq.parse().ok()?))
+}
+
+/// The key-value metadata of every part file of a campaign.
+pub fn part_metadata(spec_hash: &str, name: &str, shard: Shard) -> Vec<(String, String)> {
+    vec![
+        ("spec_hash".to_string(), spec_hash.to_string()),
+        (
+            "aerotether_version".to_string(),
+            super::meta::VERSION.to_string(),
+        ),
+        ("campaign".to_string(), name.to_string()),
+        ("shard".to_string(), shard.to_string()),
+    ]
+}
+
+/// Where finished rows go.
+pub enum RowSink {
+    /// Part files in a campaign directory.
+    Parts(PartWriter),
+    /// One in-memory table (tests, benches).
+    Memory(Table),
+    /// Nowhere (benches).
+    Discard,
+}
+
+impl RowSink {
+    /// Adds a row; returns whether the buffer reached its batch size.
+    pub fn push(&mut self, row: Vec<Value>) -> bool {
+        match self {
+            RowSink::Parts(w) => w.push(row),
+            RowSink::Memory(t) => {
+                t.push_row(row);
+                false
+            }
+            RowSink::Discard => false,
+        }
+    }
+
+    /// Rows buffered and not yet written.
+    pub fn pending(&self) -> usize {
+        match self {
+            RowSink::Parts(w) => w.table.len(),
+            _ => 0,
+        }
+    }
+
+    /// Writes the buffered rows (a part file), if any.
+    pub fn flush(&mut self) -> std::io::Result<()> {
+        match self {
+            RowSink::Parts(w) => w.flush().map(|_| ()),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// Buffers rows and writes them as numbered part files.
+pub struct PartWriter {
+    runs_dir: PathBuf,
+    shard: Shard,
+    next_seq: u64,
+    batch_rows: usize,
+    table: Table,
+    metadata: Vec<(String, String)>,
+    written: Vec<PathBuf>,
+}
+
+impl PartWriter {
+    /// A writer into `runs_dir` whose first file is number `first_seq`.
+    pub fn new(
+        runs_dir: &Path,
+        shard: Shard,
+        first_seq: u64,
+        batch_rows: usize,
+        columns: Vec<ColumnSpec>,
+        metadata: Vec<(String, String)>,
+    ) -> Self {
+        PartWriter {
+            runs_dir: runs_dir.to_path_buf(),
+            shard,
+            next_seq: first_seq,
+            batch_rows: batch_rows.max(1),
+            table: Table::new(columns),
+            metadata,
+            written: Vec::new(),
+        }
+    }
+
+    /// Adds a row; returns whether a batch is full.
+    pub fn push(&mut self, row: Vec<Value>) -> bool {
+        self.table.push_row(row);
+        self.table.len() >= self.batch_rows
+    }
+
+    /// Writes the buffer as the next part file (nothing when empty).
+    pub fn flush(&mut self) -> std::io::Result<Option<PathBuf>> {
+        if self.table.is_empty() {
+            return Ok(None);
+        }
+        let path = self
+            .runs_dir
+            .join(part_file_name(self.shard, self.next_seq));
+        write_parquet(&path, &self.table, &self.metadata)?;
+        self.next_seq += 1;
+        self.table.clear();
+        self.written.push(path.clone());
+        Ok(Some(path))
+    }
+
+    /// Files written so far.
+    pub fn written(&self) -> &[PathBuf] {
+        &self.written
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip() {
+        let s = Shard {
+            index: 3,
+            count: 16,
+        };
+        let n = part_file_name(s, 42);
+        assert_eq!(n, "part-s003of016-000042.parquet");
+        assert_eq!(parse_part_name(&n), Some((s, 42)));
+        assert_eq!(parse_part_name(&format!("{n}.tmp")), Some((s, 42)));
+        assert_eq!(parse_part_name("part-00001.parquet"), None);
+    }
+}

@@ -1,0 +1,1137 @@
+//! The campaign file: what is varied around which base scene, as written in TOML, and its
+//! validation into a resolved [`Campaign`].
+//!
+//! ```toml
+//! name = "trade_study"
+//! seed = 20261214                  # campaign seed (default 0)
+//! base = "paper_aerobraking.toml"  # relative to this file; or an inline [base_scene] table
+//! [set]                            # fixed overrides of the base scene
+//! "integrator.mode" = "one-pass"
+//! [[axes]]                         # grid axes: values | linspace | logspace, optional zip label
+//! path = "orbit.periapse_altitude_m"
+//! linspace = { start = 180e3, stop = 220e3, num = 5 }
+//! [monte_carlo]
+//! samples = 100
+//! [[monte_carlo.dispersions]]
+//! path = "probe.mass_kg"
+//! distribution = "uniform"         # normal | truncated-normal | uniform | log-normal
+//! apply = "factor"                 # offset | factor | absolute
+//! low = 0.95
+//! high = 1.05
+//! [execution]
+//! batch_rows = 1000
+//! flush_seconds = 10.0
+//! ```
+//!
+//! Everything is checked before any run starts, and every error names the key path
+//! (`axes[2].linspace.num`, `monte_carlo.dispersions[0].sigma`), the value and what is allowed:
+//! unknown keys, wrong types, empty axes, bad ranges, zip groups of unequal length, unknown scene
+//! paths (found by applying the override to the base scene and deserialising it), bad laws, and
+//! every axis value, by building the scene with that value alone (the scene's own message,
+//! prefixed by the axis key: `axes[1].values[3] → tether.length_m`). When the grid has at most
+//! [`GRID_BUILD_LIMIT`] points, every grid point's scene is built as well, which catches
+//! cross-field errors. Monte-Carlo draws are not checked: a draw that makes an invalid scene
+//! becomes a row with status `invalid_parameters`.
+//!
+//! Values are typed by the base scene: a path whose base value is an integer (`tether.segments`,
+//! `integrator.max_iterations`) receives integers (axis values and draws are rounded), a float
+//! path receives floats (an integer written in the campaign is widened).
+
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+use super::dist::{Law, LawParams};
+use crate::error::SpecError;
+use crate::scene::{Scene, SceneSpec, paths};
+use crate::table::{ColumnSpec, DType};
+
+/// Grids with at most this many points have every point's scene built during validation.
+pub const GRID_BUILD_LIMIT: u64 = 200_000;
+
+/// Most runs one campaign may hold (the ids to do are kept in memory).
+pub const MAX_RUNS: u64 = 100_000_000;
+
+/// Most values one axis may have.
+pub const MAX_AXIS_VALUES: u64 = 1_000_000;
+
+/// The campaign file as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CampaignSpec {
+    /// Campaign name (defaults to the file stem).
+    #[serde(default)]
+    pub name: String,
+    /// Campaign seed; run `i` draws from stream `i` of ChaCha8 seeded with it.
+    #[serde(default)]
+    pub seed: u64,
+    /// Base scene file, relative to the campaign file.
+    #[serde(default)]
+    pub base: Option<String>,
+    /// Inline base scene (exclusive with `base`).
+    #[serde(default)]
+    pub base_scene: Option<toml::Table>,
+    /// Fixed overrides of the base scene: key path → value.
+    #[serde(default)]
+    pub set: toml::Table,
+    /// Grid axes.
+    #[serde(default)]
+    pub axes: Vec<AxisSpec>,
+    /// Monte-Carlo sampling at each grid point.
+    #[serde(default)]
+    pub monte_carlo: Option<MonteCarloSpec>,
+    /// Output batching.
+    #[serde(default)]
+    pub execution: ExecutionSpec,
+}
+
+/// One grid axis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AxisSpec {
+    /// Scene key path (`tether.length_m`).
+    pub path: String,
+    /// Explicit values (numbers, strings or booleans).
+    #[serde(default)]
+    pub values: Option<Vec<toml::Value>>,
+    /// `num` evenly spaced values from `start` to `stop` inclusive.
+    #[serde(default)]
+    pub linspace: Option<RangeSpec>,
+    /// `num` geometrically spaced values from `start` to `stop` inclusive (both > 0).
+    #[serde(default)]
+    pub logspace: Option<RangeSpec>,
+    /// Axes with the same label vary together and form one factor of the product.
+    #[serde(default)]
+    pub zip: Option<String>,
+}
+
+/// A `linspace` or `logspace` range.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RangeSpec {
+    /// First value.
+    pub start: f64,
+    /// Last value.
+    pub stop: f64,
+    /// Number of values ≥ 1.
+    pub num: u64,
+}
+
+/// Monte-Carlo section.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MonteCarloSpec {
+    /// Samples per grid point, K ≥ 1.
+    pub samples: u64,
+    /// What is drawn, in draw order.
+    #[serde(default)]
+    pub dispersions: Vec<DispersionSpec>,
+}
+
+/// Dispersion law names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Distribution {
+    /// `mean`, `sigma`.
+    Normal,
+    /// `mean`, `sigma`, `low`, `high`.
+    TruncatedNormal,
+    /// `low`, `high`.
+    Uniform,
+    /// `mean`, `sigma` of the underlying normal.
+    LogNormal,
+}
+
+impl Distribution {
+    /// The name as written.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Distribution::Normal => "normal",
+            Distribution::TruncatedNormal => "truncated-normal",
+            Distribution::Uniform => "uniform",
+            Distribution::LogNormal => "log-normal",
+        }
+    }
+}
+
+/// How a draw changes the parameter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Apply {
+    /// value += draw.
+    Offset,
+    /// value *= draw.
+    Factor,
+    /// value = draw.
+    Absolute,
+}
+
+impl Apply {
+    /// The name as written.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Apply::Offset => "offset",
+            Apply::Factor => "factor",
+            Apply::Absolute => "absolute",
+        }
+    }
+}
+
+/// One dispersion.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DispersionSpec {
+    /// Scene key path.
+    pub path: String,
+    /// The law.
+    pub distribution: Distribution,
+    /// How the draw is applied.
+    pub apply: Apply,
+    /// Mean (normal, truncated-normal; log-normal: of the underlying normal).
+    #[serde(default)]
+    pub mean: Option<f64>,
+    /// Standard deviation.
+    #[serde(default)]
+    pub sigma: Option<f64>,
+    /// Lower bound (uniform, truncated-normal).
+    #[serde(default)]
+    pub low: Option<f64>,
+    /// Upper bound.
+    #[serde(default)]
+    pub high: Option<f64>,
+}
+
+/// Output batching.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExecutionSpec {
+    /// Rows per part file.
+    #[serde(default = "default_batch_rows")]
+    pub batch_rows: u64,
+    /// A part file is also written when its first row is this old [s].
+    #[serde(default = "default_flush_seconds")]
+    pub flush_seconds: f64,
+}
+
+fn default_batch_rows() -> u64 {
+    1000
+}
+fn default_flush_seconds() -> f64 {
+    10.0
+}
+
+impl Default for ExecutionSpec {
+    fn default() -> Self {
+        ExecutionSpec {
+            batch_rows: default_batch_rows(),
+            flush_seconds: default_flush_seconds(),
+        }
+    }
+}
+
+/// How an axis's values were given.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AxisKind {
+    /// `values = [...]`.
+    Values,
+    /// `linspace = {...}`.
+    Linspace,
+    /// `logspace = {...}`.
+    Logspace,
+}
+
+impl AxisKind {
+    fn as_str(self) -> &'static str {
+        match self {
+            AxisKind::Values => "values",
+            AxisKind::Linspace => "linspace",
+            AxisKind::Logspace => "logspace",
+        }
+    }
+}
+
+/// A resolved axis: its values typed for the scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Axis {
+    /// Scene key path.
+    pub path: String,
+    /// Table column.
+    pub column: String,
+    /// Values, typed like the base value (integers for integer paths).
+    pub values: Vec<toml::Value>,
+    /// Zip label.
+    pub zip: Option<String>,
+    /// How the values were given.
+    pub kind: AxisKind,
+}
+
+/// A resolved dispersion.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dispersion {
+    /// Scene key path.
+    pub path: String,
+    /// Table column.
+    pub column: String,
+    /// The law.
+    pub law: Law,
+    /// How the draw is applied.
+    pub apply: Apply,
+    /// Whether the path takes integers (draw results are rounded).
+    pub integer: bool,
+}
+
+/// A parameter column: the scene path and its type.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamColumn {
+    /// Scene key path.
+    pub path: String,
+    /// Cell type.
+    pub dtype: DType,
+}
+
+/// A validated campaign, ready to expand any run id.
+#[derive(Debug, Clone)]
+pub struct Campaign {
+    /// The spec as parsed.
+    pub spec: CampaignSpec,
+    /// Campaign name.
+    pub name: String,
+    /// The campaign file as given.
+    pub spec_text: String,
+    /// The campaign file's path, when read from a file.
+    pub spec_path: Option<PathBuf>,
+    /// The base scene file's text (empty for an inline base scene).
+    pub base_text: String,
+    /// The base scene file's path.
+    pub base_path: Option<PathBuf>,
+    /// The base scene with `set` applied, as a full TOML tree (every default written out):
+    /// axis values and draws are applied to copies of it.
+    pub base_tree: toml::Value,
+    /// The base scene with `set` applied.
+    pub base_spec: SceneSpec,
+    /// `set` as (path, value), in file order.
+    pub fixed: Vec<(String, toml::Value)>,
+    /// Grid axes in file order.
+    pub axes: Vec<Axis>,
+    /// Product factors in order (first slowest): each lists its axes (one, or a zip group).
+    pub factors: Vec<Vec<usize>>,
+    /// Length of each factor.
+    pub factor_lens: Vec<u64>,
+    /// Dispersions in draw order.
+    pub dispersions: Vec<Dispersion>,
+    /// Samples per grid point K (1 without Monte Carlo).
+    pub samples: u64,
+    /// Grid points (product of the factor lengths).
+    pub grid_points: u64,
+    /// Runs = grid points × K.
+    pub run_count: u64,
+    /// SHA-256 (hex) of the campaign text followed by the base scene text.
+    pub spec_hash: String,
+    /// Parameter columns, in table order (core parameters first).
+    pub params: Vec<ParamColumn>,
+    /// Every column of a row.
+    pub columns: Vec<ColumnSpec>,
+    /// Rows per part file.
+    pub batch_rows: usize,
+    /// Part-file age limit [s].
+    pub flush_seconds: f64,
+    /// Strain limit of the base scene's material.
+    pub strain_limit: f64,
+}
+
+/// Joins a key prefix and a relative key.
+fn join(prefix: &str, rest: &str) -> String {
+    match (prefix.is_empty(), rest.is_empty()) {
+        (true, _) => rest.to_string(),
+        (_, true) => prefix.to_string(),
+        _ => format!("{prefix}.{rest}"),
+    }
+}
+
+/// A short rendering of a TOML value for messages.
+pub fn show(v: &toml::Value) -> String {
+    let s = match v {
+        toml::Value::String(s) => format!("{s:?}"),
+        other => other.to_string(),
+    };
+    if s.chars().count() > 80 {
+        format!("{}…", s.chars().take(77).collect::<String>())
+    } else {
+        s
+    }
+}
+
+/// Turns a serde error on `node` (found at key `prefix`) into a located [`SpecError`].
+fn located(prefix: &str, node: &toml::Value, e: toml::de::Error) -> SpecError {
+    let text = e.to_string();
+    let message = e.message().trim().to_string();
+    let inner = text
+        .rsplit_once("\nin `")
+        .map(|(_, k)| k.trim().trim_end_matches('`').to_string())
+        .unwrap_or_default();
+    let mut key = join(prefix, &inner);
+    let here = if inner.is_empty() {
+        Some(node)
+    } else {
+        paths::get(node, &inner)
+    };
+    if let Some(rest) = message.strip_prefix("unknown field `") {
+        let field = rest.split('`').next().unwrap_or("");
+        let expected = rest
+            .split_once(", expected ")
+            .map(|(_, x)| x.to_string())
+            .unwrap_or_else(|| "no keys here".into());
+        let value = here
+            .and_then(|h| h.get(field))
+            .map(show)
+            .unwrap_or_default();
+        key = join(&key, field);
+        return SpecError::new(key, value, format!("a known key: {expected}"));
+    }
+    if let Some(rest) = message.strip_prefix("missing field `") {
+        let field = rest.split('`').next().unwrap_or("");
+        return SpecError::new(
+            join(&key, field),
+            "(missing)",
+            "a value: this key is required",
+        );
+    }
+    let value = here.map(show).unwrap_or_else(|| "(?)".into());
+    SpecError::new(key, value, message)
+}
+
+fn de<T: serde::de::DeserializeOwned>(prefix: &str, node: &toml::Value) -> Result<T, SpecError> {
+    T::deserialize(node.clone()).map_err(|e| located(prefix, node, e))
+}
+
+/// Deserialises the campaign file so that an error names the exact key path, array indices
+/// included (`axes[2].linspace.num`).
+fn parse_spec(root: &toml::Value) -> Result<CampaignSpec, SpecError> {
+    if let Ok(spec) = CampaignSpec::deserialize(root.clone()) {
+        return Ok(spec);
+    }
+    // Find the failing element of the arrays of tables first, then the rest.
+    if let Some(toml::Value::Array(axes)) = root.get("axes") {
+        for (i, a) in axes.iter().enumerate() {
+            de::<AxisSpec>(&format!("axes[{i}]"), a)?;
+        }
+    }
+    if let Some(mc) = root.get("monte_carlo")
+        && let Some(toml::Value::Array(ds)) = mc.get("dispersions")
+    {
+        for (i, d) in ds.iter().enumerate() {
+            de::<DispersionSpec>(&format!("monte_carlo.dispersions[{i}]"), d)?;
+        }
+    }
+    de::<CampaignSpec>("", root)
+}
+
+/// Flattens `set` (dotted keys or nested tables) into (path, value) pairs.
+fn flatten(prefix: &str, table: &toml::Table, out: &mut Vec<(String, toml::Value)>) {
+    for (k, v) in table {
+        let path = join(prefix, k);
+        match v {
+            toml::Value::Table(t) => flatten(&path, t, out),
+            other => out.push((path, other.clone())),
+        }
+    }
+}
+
+/// Types a value for the scene path whose reference (base) value is `reference`: integers for
+/// integer paths (rounded), floats for float paths.
+pub fn coerce(reference: Option<&toml::Value>, v: toml::Value) -> toml::Value {
+    match (reference, v) {
+        (Some(toml::Value::Integer(_)), toml::Value::Float(f))
+            if f.is_finite() && f.abs() < 9.0e18 =>
+        {
+            toml::Value::Integer(f.round() as i64)
+        }
+        (Some(toml::Value::Float(_)) | None, toml::Value::Integer(i)) => {
+            toml::Value::Float(i as f64)
+        }
+        (_, v) => v,
+    }
+}
+
+/// Applies `path = value` to a copy of `base` and deserialises the scene.
+/// `Err(None)` when the path is not a scene parameter (unknown key, or not a leaf), otherwise
+/// the scene's error.
+fn try_override(
+    base: &toml::Value,
+    path: &str,
+    value: toml::Value,
+) -> Result<SceneSpec, Option<SpecError>> {
+    let mut tree = base.clone();
+    if path.is_empty() || path.split('.').any(|k| k.is_empty()) {
+        return Err(None);
+    }
+    if let Some(existing) = paths::get(base, path)
+        && existing.is_table()
+    {
+        return Err(None);
+    }
+    paths::set(&mut tree, path, value).map_err(|_| None)?;
+    SceneSpec::from_toml_value(tree).map_err(|e| {
+        if e.key.is_empty() && e.allowed.contains("unknown field") {
+            None
+        } else {
+            Some(e)
+        }
+    })
+}
+
+fn unknown_path(key: &str, path: &str, base: &toml::Value) -> SpecError {
+    let head = path.split('.').next().unwrap_or("");
+    let sections: Vec<&str> = base
+        .as_table()
+        .map(|t| t.keys().map(|k| k.as_str()).collect())
+        .unwrap_or_default();
+    let hint = match base.get(head).and_then(|t| t.as_table()) {
+        Some(t) => format!(
+            "a scene parameter; `{head}` has {}",
+            t.keys()
+                .map(|k| format!("{head}.{k}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+        None => format!(
+            "a scene parameter path `section.key` with section one of {}",
+            sections.join(", ")
+        ),
+    };
+    SpecError::new(key, format!("{path:?}"), hint)
+}
+
+/// A located scene error for `key` (e.g. `axes[1].values[3]`) with value `v`.
+fn scene_error(key: &str, v: &toml::Value, e: SpecError) -> SpecError {
+    if e.key.is_empty() {
+        // A type error from deserialisation: its message ends with the field's key path.
+        match e.allowed.rsplit_once("\nin `") {
+            Some((message, field)) => SpecError::new(
+                format!("{key} → {}", field.trim().trim_end_matches('`')),
+                show(v),
+                message.trim(),
+            ),
+            None => SpecError::new(key, show(v), e.allowed),
+        }
+    } else {
+        e.under(&format!("{key} → "))
+    }
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// SHA-256 of the campaign text followed by the base scene text, hex.
+pub fn spec_hash(spec_text: &str, base_text: &str) -> String {
+    let mut h = Sha256::new();
+    h.update(spec_text.as_bytes());
+    h.update(b"\n\0base scene\0\n");
+    h.update(base_text.as_bytes());
+    hex(&h.finalize())
+}
+
+fn axis_values(key: &str, a: &AxisSpec) -> Result<(AxisKind, Vec<toml::Value>), SpecError> {
+    let given = [
+        a.values.is_some(),
+        a.linspace.is_some(),
+        a.logspace.is_some(),
+    ];
+    let n_given = given.iter().filter(|g| **g).count();
+    if n_given != 1 {
+        return Err(SpecError::new(
+            key,
+            if n_given == 0 {
+                "(no values)".to_string()
+            } else {
+                "(more than one of values, linspace, logspace)".to_string()
+            },
+            "exactly one of `values = [...]`, `linspace = {start, stop, num}`, `logspace = {start, stop, num}`",
+        ));
+    }
+    if let Some(values) = &a.values {
+        if values.is_empty() {
+            return Err(SpecError::new(
+                format!("{key}.values"),
+                "[]",
+                "a non-empty list of values",
+            ));
+        }
+        if values.len() as u64 > MAX_AXIS_VALUES {
+            return Err(SpecError::new(
+                format!("{key}.values"),
+                format!("{} values", values.len()),
+                format!("at most {MAX_AXIS_VALUES} values"),
+            ));
+        }
+        for (j, v) in values.iter().enumerate() {
+            let ok = match v {
+                toml::Value::Float(f) => f.is_finite(),
+                toml::Value::Integer(_) | toml::Value::String(_) | toml::Value::Boolean(_) => true,
+                _ => false,
+            };
+            if !ok {
+                return Err(SpecError::new(
+                    format!("{key}.values[{j}]"),
+                    show(v),
+                    "a finite number, a string or a boolean",
+                ));
+            }
+        }
+        return Ok((AxisKind::Values, values.clone()));
+    }
+    let (kind, r) = match (&a.linspace, &a.logspace) {
+        (Some(r), _) => (AxisKind::Linspace, *r),
+        (_, Some(r)) => (AxisKind::Logspace, *r),
+        _ => unreachable!("one range is given"),
+    };
+    let rk = format!("{key}.{}", kind.as_str());
+    if r.num == 0 || r.num > MAX_AXIS_VALUES {
+        return Err(SpecError::new(
+            format!("{rk}.num"),
+            r.num,
+            format!("an integer from 1 to {MAX_AXIS_VALUES}"),
+        ));
+    }
+    for (name, v) in [("start", r.start), ("stop", r.stop)] {
+        let ok = match kind {
+            AxisKind::Logspace => v.is_finite() && v > 0.0,
+            _ => v.is_finite(),
+        };
+        if !ok {
+            return Err(SpecError::new(
+                format!("{rk}.{name}"),
+                v,
+                if kind == AxisKind::Logspace {
+                    "a finite number > 0 (logspace spaces values geometrically between start and stop)"
+                } else {
+                    "a finite number"
+                },
+            ));
+        }
+    }
+    let n = r.num;
+    let values = (0..n)
+        .map(|k| {
+            let f = if n == 1 {
+                r.start
+            } else if k == n - 1 {
+                r.stop
+            } else {
+                let s = k as f64 / (n - 1) as f64;
+                match kind {
+                    AxisKind::Logspace => r.start * (r.stop / r.start).powf(s),
+                    _ => r.start + (r.stop - r.start) * s,
+                }
+            };
+            toml::Value::Float(f)
+        })
+        .collect();
+    Ok((kind, values))
+}
+
+impl Campaign {
+    /// Reads and validates a campaign file.
+    pub fn from_file(path: &Path) -> Result<Campaign, SpecError> {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            SpecError::io(format!("cannot read campaign file {}: {e}", path.display()))
+        })?;
+        Campaign::from_text(&text, Some(path))
+    }
+
+    /// Validates a campaign given as text; `path` (when given) names it in errors and anchors
+    /// a relative `base`.
+    pub fn from_text(text: &str, path: Option<&Path>) -> Result<Campaign, SpecError> {
+        let r = Self::resolve(text, path);
+        match path {
+            Some(p) => r.map_err(|e| if e.file.is_none() { e.in_file(p) } else { e }),
+            None => r,
+        }
+    }
+
+    fn resolve(text: &str, spec_path: Option<&Path>) -> Result<Campaign, SpecError> {
+        let root: toml::Value = toml::from_str::<toml::Table>(text)
+            .map(toml::Value::Table)
+            .map_err(|e| SpecError::parse(e.to_string()))?;
+        let spec = parse_spec(&root)?;
+
+        let name = if spec.name.is_empty() {
+            spec_path
+                .and_then(|p| p.file_stem())
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "campaign".into())
+        } else {
+            spec.name.clone()
+        };
+
+        // The base scene.
+        let (base_text, base_path, base_value) = match (&spec.base, &spec.base_scene) {
+            (Some(_), Some(_)) => {
+                return Err(SpecError::new(
+                    "base",
+                    "(both base and base_scene)",
+                    "exactly one of `base = \"FILE\"` and an inline `[base_scene]` table",
+                ));
+            }
+            (None, None) => {
+                return Err(SpecError::new(
+                    "base",
+                    "(missing)",
+                    "exactly one of `base = \"FILE\"` (relative to the campaign file) and an inline `[base_scene]` table",
+                ));
+            }
+            (Some(file), None) => {
+                let dir = spec_path
+                    .and_then(|p| p.parent())
+                    .map(Path::to_path_buf)
+                    .unwrap_or_default();
+                let p = dir.join(file);
+                let text = std::fs::read_to_string(&p).map_err(|e| {
+                    SpecError::new(
+                        "base",
+                        format!("{file:?} ({}: {e})", p.display()),
+                        "an existing, readable scene file, relative to the campaign file's directory",
+                    )
+                })?;
+                let v: toml::Value = toml::from_str::<toml::Table>(&text)
+                    .map(toml::Value::Table)
+                    .map_err(|e| SpecError::parse(e.to_string()).in_file(&p))?;
+                (text, Some(p), v)
+            }
+            (None, Some(t)) => (String::new(), None, toml::Value::Table(t.clone())),
+        };
+        let base_key = if spec.base.is_some() {
+            "base"
+        } else {
+            "base_scene"
+        };
+        let base_only =
+            SceneSpec::from_toml_value(base_value.clone()).map_err(|e| match &base_path {
+                Some(p) => e.in_file(p),
+                None => e.under("base_scene."),
+            })?;
+        Scene::build(&base_only).map_err(|e| match &base_path {
+            Some(p) => e.in_file(p),
+            None => e.under("base_scene."),
+        })?;
+
+        // Fixed overrides, checked one by one against the full base.
+        let full_base = toml::Value::try_from(&base_only)
+            .map_err(|e| SpecError::parse(format!("{base_key}: {e}")))?;
+        let mut fixed = Vec::new();
+        flatten("", &spec.set, &mut fixed);
+        let mut tree = base_value.clone();
+        for (path, v) in fixed.iter_mut() {
+            let key = format!("set.{path:?}");
+            *v = coerce(paths::get(&full_base, path), v.clone());
+            if let Err(e) = try_override(&base_value, path, v.clone()) {
+                match e {
+                    None => return Err(unknown_path(&key, path, &full_base)),
+                    // Cross-field errors (start = "true-anomaly" without the anomaly) may be
+                    // fixed by another `set` entry; the combined check below reports them.
+                    Some(e) if !e.key.is_empty() => {}
+                    Some(e) => return Err(scene_error(&key, v, e)),
+                }
+            }
+            paths::set(&mut tree, path, v.clone()).map_err(|e| e.under("set: "))?;
+        }
+        let base_spec = SceneSpec::from_toml_value(tree).map_err(|e| e.under("set → "))?;
+        let base_scene = Scene::build(&base_spec).map_err(|e| e.under("set → "))?;
+        let base_tree =
+            toml::Value::try_from(&base_spec).map_err(|e| SpecError::parse(format!("set: {e}")))?;
+
+        // Execution.
+        let ex = &spec.execution;
+        if ex.batch_rows == 0 || ex.batch_rows > 10_000_000 {
+            return Err(SpecError::new(
+                "execution.batch_rows",
+                ex.batch_rows,
+                "an integer from 1 to 10000000",
+            ));
+        }
+        if !(ex.flush_seconds.is_finite() && ex.flush_seconds > 0.0) {
+            return Err(SpecError::new(
+                "execution.flush_seconds",
+                ex.flush_seconds,
+                "a finite number of seconds > 0",
+            ));
+        }
+
+        // Axes.
+        let fixed_paths: HashMap<&str, ()> = fixed.iter().map(|(p, _)| (p.as_str(), ())).collect();
+        let mut axes: Vec<Axis> = Vec::new();
+        for (i, a) in spec.axes.iter().enumerate() {
+            let key = format!("axes[{i}]");
+            if let Some(j) = axes.iter().position(|b| b.path == a.path) {
+                return Err(SpecError::new(
+                    format!("{key}.path"),
+                    format!("{:?}", a.path),
+                    format!("a path not used by another axis (axes[{j}] has it)"),
+                ));
+            }
+            if fixed_paths.contains_key(a.path.as_str()) {
+                return Err(SpecError::new(
+                    format!("{key}.path"),
+                    format!("{:?}", a.path),
+                    "a path not fixed in [set] (an axis overrides the base value itself)",
+                ));
+            }
+            if let Some(z) = &a.zip
+                && z.trim().is_empty()
+            {
+                return Err(SpecError::new(
+                    format!("{key}.zip"),
+                    format!("{z:?}"),
+                    "a non-empty label",
+                ));
+            }
+            let (kind, raw) = axis_values(&key, a)?;
+            let reference = paths::get(&base_tree, &a.path);
+            let values: Vec<toml::Value> = raw.into_iter().map(|v| coerce(reference, v)).collect();
+            for (j, v) in values.iter().enumerate() {
+                let vkey = format!("{key}.{}[{j}]", kind.as_str());
+                match try_override(&base_tree, &a.path, v.clone()) {
+                    Ok(s) => {
+                        Scene::build(&s).map_err(|e| scene_error(&vkey, v, e))?;
+                    }
+                    Err(None) => {
+                        return Err(unknown_path(&format!("{key}.path"), &a.path, &base_tree));
+                    }
+                    Err(Some(e)) => return Err(scene_error(&vkey, v, e)),
+                }
+            }
+            axes.push(Axis {
+                path: a.path.clone(),
+                column: paths::column_name(&a.path),
+                values,
+                zip: a.zip.clone(),
+                kind,
+            });
+        }
+
+        // Product factors: a zip group is one factor, at its first axis's position.
+        let mut factors: Vec<Vec<usize>> = Vec::new();
+        let mut group_of: BTreeMap<String, usize> = BTreeMap::new();
+        for (i, a) in axes.iter().enumerate() {
+            match &a.zip {
+                None => factors.push(vec![i]),
+                Some(z) => match group_of.get(z) {
+                    Some(&f) => {
+                        let first = factors[f][0];
+                        if axes[first].values.len() != a.values.len() {
+                            return Err(SpecError::new(
+                                format!("axes[{i}].zip"),
+                                format!("{z:?} ({} values)", a.values.len()),
+                                format!(
+                                    "axes zipped together have equal lengths: axes[{first}] ({}) has {} values",
+                                    axes[first].path,
+                                    axes[first].values.len()
+                                ),
+                            ));
+                        }
+                        factors[f].push(i);
+                    }
+                    None => {
+                        group_of.insert(z.clone(), factors.len());
+                        factors.push(vec![i]);
+                    }
+                },
+            }
+        }
+        let factor_lens: Vec<u64> = factors
+            .iter()
+            .map(|f| axes[f[0]].values.len() as u64)
+            .collect();
+        let too_many = || {
+            SpecError::new(
+                "axes",
+                "(product too large)",
+                format!("at most {MAX_RUNS} runs in one campaign (split it into several)"),
+            )
+        };
+        let grid_points = factor_lens
+            .iter()
+            .try_fold(1u64, |acc, &n| acc.checked_mul(n))
+            .ok_or_else(too_many)?;
+
+        // Monte Carlo.
+        let axis_paths: HashMap<&str, ()> = axes.iter().map(|a| (a.path.as_str(), ())).collect();
+        let mut dispersions: Vec<Dispersion> = Vec::new();
+        let samples = match &spec.monte_carlo {
+            None => 1,
+            Some(mc) => {
+                if mc.samples == 0 {
+                    return Err(SpecError::new(
+                        "monte_carlo.samples",
+                        0,
+                        "an integer >= 1 (samples per grid point)",
+                    ));
+                }
+                if mc.dispersions.is_empty() {
+                    return Err(SpecError::new(
+                        "monte_carlo.dispersions",
+                        "[]",
+                        "at least one [[monte_carlo.dispersions]] table",
+                    ));
+                }
+                for (i, d) in mc.dispersions.iter().enumerate() {
+                    let key = format!("monte_carlo.dispersions[{i}]");
+                    if let Some(j) = dispersions.iter().position(|x| x.path == d.path) {
+                        return Err(SpecError::new(
+                            format!("{key}.path"),
+                            format!("{:?}", d.path),
+                            format!(
+                                "a path not dispersed twice (monte_carlo.dispersions[{j}] has it)"
+                            ),
+                        ));
+                    }
+                    let law = Law::new(
+                        &key,
+                        d.distribution.as_str(),
+                        LawParams {
+                            mean: d.mean,
+                            sigma: d.sigma,
+                            low: d.low,
+                            high: d.high,
+                        },
+                    )?;
+                    let reference = paths::get(&base_tree, &d.path);
+                    let base_num = match reference {
+                        Some(toml::Value::Float(f)) => Some(*f),
+                        Some(toml::Value::Integer(i)) => Some(*i as f64),
+                        Some(other) if !other.is_table() => {
+                            return Err(SpecError::new(
+                                format!("{key}.path"),
+                                format!("{:?} (= {})", d.path, show(other)),
+                                "a numeric scene parameter",
+                            ));
+                        }
+                        _ => None,
+                    };
+                    if base_num.is_none()
+                        && d.apply != Apply::Absolute
+                        && !axis_paths.contains_key(d.path.as_str())
+                    {
+                        // Either not a parameter at all, or an optional one without a value.
+                        if try_override(&base_tree, &d.path, toml::Value::Float(law.center()))
+                            .is_err_and(|e| e.is_none())
+                        {
+                            return Err(unknown_path(&format!("{key}.path"), &d.path, &base_tree));
+                        }
+                        return Err(SpecError::new(
+                            format!("{key}.apply"),
+                            format!("{:?}", d.apply.as_str()),
+                            format!(
+                                "\"absolute\": the base scene has no value of `{}` to {}",
+                                d.path,
+                                if d.apply == Apply::Offset {
+                                    "offset"
+                                } else {
+                                    "scale"
+                                }
+                            ),
+                        ));
+                    }
+                    let integer = matches!(reference, Some(toml::Value::Integer(_)));
+                    let center = law.center();
+                    let probe = match (d.apply, base_num) {
+                        (Apply::Offset, Some(b)) => b + center,
+                        (Apply::Factor, Some(b)) => b * center,
+                        _ => center,
+                    };
+                    let probe = if integer {
+                        toml::Value::Integer(probe.round() as i64)
+                    } else {
+                        toml::Value::Float(probe)
+                    };
+                    match try_override(&base_tree, &d.path, probe.clone()) {
+                        Ok(_) => {}
+                        Err(None) => {
+                            return Err(unknown_path(&format!("{key}.path"), &d.path, &base_tree));
+                        }
+                        // A type error means the path does not take numbers.
+                        Err(Some(e)) if e.key.is_empty() => {
+                            return Err(SpecError::new(
+                                format!("{key}.path"),
+                                format!("{:?}", d.path),
+                                format!("a numeric scene parameter ({})", e.allowed),
+                            ));
+                        }
+                        // The central value being out of range is a property of the draws,
+                        // which become `invalid_parameters` rows.
+                        Err(Some(_)) => {}
+                    }
+                    dispersions.push(Dispersion {
+                        path: d.path.clone(),
+                        column: paths::column_name(&d.path),
+                        law,
+                        apply: d.apply,
+                        integer,
+                    });
+                }
+                mc.samples
+            }
+        };
+        let run_count = grid_points
+            .checked_mul(samples)
+            .filter(|&n| n <= MAX_RUNS)
+            .ok_or_else(too_many)?;
+
+        // Columns: run_id, grid_index, sample, core parameters, then every other varied,
+        // dispersed or fixed path, then the summary.
+        let mut params: Vec<ParamColumn> = Vec::new();
+        let push_param = |path: &str, params: &mut Vec<ParamColumn>| {
+            if !params.iter().any(|p| p.path == path) {
+                let dtype = paths::column_spec(&base_tree, path).dtype;
+                params.push(ParamColumn {
+                    path: path.to_string(),
+                    dtype,
+                });
+            }
+        };
+        for (p, _, _) in paths::CORE_PARAMETERS {
+            push_param(p, &mut params);
+        }
+        for a in &axes {
+            push_param(&a.path, &mut params);
+        }
+        for d in &dispersions {
+            push_param(&d.path, &mut params);
+        }
+        for (p, _) in &fixed {
+            push_param(p, &mut params);
+        }
+        let mut columns = vec![
+            ColumnSpec::new(
+                "run_id",
+                DType::U64,
+                "1",
+                "run index 0..n-1 (grid_index * samples + sample)",
+            ),
+            ColumnSpec::new(
+                "grid_index",
+                DType::U64,
+                "1",
+                "grid point, row-major over the axes (first axis slowest)",
+            ),
+            ColumnSpec::new(
+                "sample",
+                DType::U64,
+                "1",
+                "Monte-Carlo sample at the grid point (0 without Monte Carlo)",
+            ),
+        ];
+        for p in &params {
+            let mut c = paths::column_spec(&base_tree, &p.path);
+            c.dtype = p.dtype;
+            columns.push(c);
+        }
+        columns.extend(crate::table::schema::summary_specs());
+        {
+            let mut seen: HashMap<&str, ()> = HashMap::new();
+            for c in &columns {
+                if seen.insert(c.name.as_str(), ()).is_some() {
+                    return Err(SpecError::new(
+                        "axes",
+                        format!("column {:?}", c.name),
+                        "parameter paths whose column names differ from each other and from the summary columns",
+                    ));
+                }
+            }
+        }
+
+        let campaign = Campaign {
+            name,
+            spec_text: text.to_string(),
+            spec_path: spec_path.map(Path::to_path_buf),
+            spec_hash: spec_hash(text, &base_text),
+            base_text,
+            base_path,
+            base_tree,
+            base_spec,
+            fixed,
+            axes,
+            factors,
+            factor_lens,
+            dispersions,
+            samples,
+            grid_points,
+            run_count,
+            params,
+            columns,
+            batch_rows: spec.execution.batch_rows as usize,
+            flush_seconds: spec.execution.flush_seconds,
+            strain_limit: base_scene.material.strain_limit,
+            spec,
+        };
+        campaign.check_grid()?;
+        Ok(campaign)
+    }
+
+    /// Builds every grid point's scene (when there are at most [`GRID_BUILD_LIMIT`] and more
+    /// than one axis), reporting the first failing point.
+    fn check_grid(&self) -> Result<(), SpecError> {
+        if self.axes.len() < 2 || self.grid_points > GRID_BUILD_LIMIT {
+            return Ok(());
+        }
+        let failure = (0..self.grid_points).into_par_iter().find_map_first(|g| {
+            let tree = super::expand::grid_tree(self, g);
+            let r = SceneSpec::from_toml_value(tree).and_then(|s| Scene::build(&s).map(|_| ()));
+            r.err().map(|e| (g, e))
+        });
+        match failure {
+            None => Ok(()),
+            Some((g, e)) => {
+                let coords = super::expand::grid_coordinates(self, g);
+                let mut parts = Vec::new();
+                for (f, &k) in self.factors.iter().zip(&coords) {
+                    for &i in f {
+                        let a = &self.axes[i];
+                        parts.push(format!("axes[{i}] {} = {}", a.path, show(&a.values[k])));
+                    }
+                }
+                let key = format!("grid point {g} ({})", parts.join(", "));
+                Err(if e.key.is_empty() {
+                    SpecError::new(key, "", e.allowed)
+                } else {
+                    e.under(&format!("{key} → "))
+                })
+            }
+        }
+    }
+
+    /// Whether the campaign draws samples.
+    pub fn is_monte_carlo(&self) -> bool {
+        !self.dispersions.is_empty()
+    }
+
+    /// `"monte_carlo"` or `"grid"`.
+    pub fn kind(&self) -> &'static str {
+        if self.is_monte_carlo() {
+            "monte_carlo"
+        } else {
+            "grid"
+        }
+    }
+
+    /// Column names of the varied and dispersed parameters.
+    pub fn varied(&self) -> Vec<String> {
+        let mut v: Vec<String> = self.axes.iter().map(|a| a.column.clone()).collect();
+        for d in &self.dispersions {
+            if !v.contains(&d.column) {
+                v.push(d.column.clone());
+            }
+        }
+        v
+    }
+
+    /// Index of a column by name.
+    pub fn column_index(&self, name: &str) -> Option<usize> {
+        self.columns.iter().position(|c| c.name == name)
+    }
+}

@@ -1,0 +1,222 @@
+//! `aerotether status DIR`: how complete a campaign directory is — runs done, missing run ids
+//! as ranges, duplicated ids, rows by status. Complete means every id `0..run_count` occurs
+//! exactly once.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use super::CampaignError;
+use super::meta;
+use super::resume;
+use super::sink::RUNS_DIR;
+
+/// Ranges kept in a [`StatusReport`].
+pub const MAX_RANGES: usize = 1000;
+
+/// The state of a campaign directory.
+#[derive(Debug, Clone)]
+pub struct StatusReport {
+    /// Campaign name.
+    pub name: String,
+    /// Spec hash.
+    pub spec_hash: String,
+    /// Runs in the campaign.
+    pub run_count: u64,
+    /// Complete part files.
+    pub part_files: usize,
+    /// Rows in them.
+    pub rows: u64,
+    /// Distinct run ids present.
+    pub done: u64,
+    /// Ids missing.
+    pub missing: u64,
+    /// Missing ids as inclusive ranges (the first [`MAX_RANGES`]).
+    pub missing_ranges: Vec<(u64, u64)>,
+    /// Number of missing ranges in all.
+    pub missing_range_count: u64,
+    /// Ids present more than once, as ranges (the first [`MAX_RANGES`]).
+    pub duplicate_ranges: Vec<(u64, u64)>,
+    /// Number of duplicated ranges in all.
+    pub duplicate_range_count: u64,
+    /// Number of duplicated ids.
+    pub duplicates: u64,
+    /// Rows whose id is outside `0..run_count`.
+    pub out_of_range: u64,
+    /// Rows by status.
+    pub by_status: BTreeMap<String, u64>,
+    /// Temporary part files (being written, or left by a killed process).
+    pub tmp_files: usize,
+}
+
+impl StatusReport {
+    /// Every id exactly once, nothing else.
+    pub fn complete(&self) -> bool {
+        self.missing == 0 && self.duplicates == 0 && self.out_of_range == 0
+    }
+
+    /// The report as printed by `aerotether status`.
+    pub fn render(&self) -> String {
+        let mut s = String::new();
+        s.push_str(&format!(
+            "campaign   {} ({})\n",
+            self.name,
+            &self.spec_hash[..self.spec_hash.len().min(16)]
+        ));
+        s.push_str(&format!("runs       {}\n", self.run_count));
+        s.push_str(&format!(
+            "done       {} ({:.1} %) in {} part files, {} rows\n",
+            self.done,
+            100.0 * self.done as f64 / self.run_count.max(1) as f64,
+            self.part_files,
+            self.rows
+        ));
+        s.push_str(&format!(
+            "missing    {}{}\n",
+            self.missing,
+            if self.missing > 0 {
+                format!(
+                    ": {}",
+                    format_ranges(&self.missing_ranges, self.missing_range_count, 20)
+                )
+            } else {
+                String::new()
+            }
+        ));
+        if self.duplicates > 0 {
+            s.push_str(&format!(
+                "duplicates {}: {}\n",
+                self.duplicates,
+                format_ranges(&self.duplicate_ranges, self.duplicate_range_count, 20)
+            ));
+        }
+        if self.out_of_range > 0 {
+            s.push_str(&format!(
+                "foreign    {} rows with run_id >= {}\n",
+                self.out_of_range, self.run_count
+            ));
+        }
+        if self.tmp_files > 0 {
+            s.push_str(&format!(
+                "temporary  {} part files being written or left by a killed run (removed by --resume)\n",
+                self.tmp_files
+            ));
+        }
+        let failures: Vec<String> = self
+            .by_status
+            .iter()
+            .filter(|(k, _)| k.as_str() != "ok")
+            .map(|(k, n)| format!("{k} {n}"))
+            .collect();
+        s.push_str(&format!(
+            "status     ok {}{}{}\n",
+            self.by_status.get("ok").copied().unwrap_or(0),
+            if failures.is_empty() { "" } else { ", " },
+            failures.join(", ")
+        ));
+        s.push_str(if self.complete() {
+            "complete\n"
+        } else {
+            "incomplete\n"
+        });
+        s
+    }
+}
+
+/// Groups ascending ids into inclusive ranges; keeps the first `keep`, counts them all.
+pub fn ranges(ids: impl IntoIterator<Item = u64>, keep: usize) -> (Vec<(u64, u64)>, u64) {
+    let mut out: Vec<(u64, u64)> = Vec::new();
+    let mut count = 0u64;
+    let mut current: Option<(u64, u64)> = None;
+    for id in ids {
+        match &mut current {
+            Some((_, hi)) if *hi + 1 == id => *hi = id,
+            _ => {
+                if let Some(r) = current.take()
+                    && out.len() < keep
+                {
+                    out.push(r);
+                }
+                count += 1;
+                current = Some((id, id));
+            }
+        }
+    }
+    if let Some(r) = current
+        && out.len() < keep
+    {
+        out.push(r);
+    }
+    (out, count)
+}
+
+/// `12-40, 99`; at most `max` of the `total` ranges, then `… (N more ranges)`.
+pub fn format_ranges(r: &[(u64, u64)], total: u64, max: usize) -> String {
+    let mut parts: Vec<String> = r
+        .iter()
+        .take(max)
+        .map(|&(a, b)| {
+            if a == b {
+                a.to_string()
+            } else {
+                format!("{a}-{b}")
+            }
+        })
+        .collect();
+    let shown = r.len().min(max) as u64;
+    if total > shown {
+        parts.push(format!("… ({} more ranges)", total - shown));
+    }
+    parts.join(", ")
+}
+
+/// Reads `DIR/campaign.json` and scans the part files.
+pub fn status(dir: &Path) -> Result<StatusReport, CampaignError> {
+    let m = meta::read(dir)?;
+    let runs = dir.join(RUNS_DIR);
+    let scan = resume::scan(&runs, m.run_count, Some(&m.spec_hash), true)?;
+    let tmp_files = std::fs::read_dir(&runs)
+        .map(|e| {
+            e.flatten()
+                .filter(|e| e.file_name().to_string_lossy().ends_with(".parquet.tmp"))
+                .count()
+        })
+        .unwrap_or(0);
+    let done = scan.ids.distinct();
+    let (duplicate_ranges, duplicate_range_count) = ranges(scan.ids.duplicates(), MAX_RANGES);
+    let duplicates = scan.ids.duplicates().count() as u64;
+    let (missing_ranges, missing_range_count) = ranges(scan.ids.missing(), MAX_RANGES);
+    Ok(StatusReport {
+        name: m.name,
+        spec_hash: m.spec_hash,
+        run_count: m.run_count,
+        part_files: scan.files.len(),
+        rows: scan.ids.rows,
+        done,
+        missing: m.run_count - done,
+        missing_ranges,
+        missing_range_count,
+        duplicate_ranges,
+        duplicate_range_count,
+        duplicates,
+        out_of_range: scan.ids.out_of_range,
+        by_status: scan.statuses,
+        tmp_files,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn range_formatting() {
+        let (r, n) = ranges([1, 2, 3, 7, 9, 10], 10);
+        assert_eq!(r, vec![(1, 3), (7, 7), (9, 10)]);
+        assert_eq!(n, 3);
+        assert_eq!(format_ranges(&r, n, 20), "1-3, 7, 9-10");
+        assert_eq!(format_ranges(&r, n, 1), "1-3, … (2 more ranges)");
+        let (r, n) = ranges([1, 5, 9], 2);
+        assert_eq!((r.len(), n), (2, 3));
+        assert_eq!(format_ranges(&r, n, 20), "1, 5, … (1 more ranges)");
+    }
+}
