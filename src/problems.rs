@@ -83,6 +83,9 @@ impl Gravity for Harmonic {
     fn discrete_gradient(&self, x0: &V3, x1: &V3) -> V3 {
         self.omega2 * 0.5 * (x0 + x1)
     }
+    fn hessian(&self, _: &V3) -> nalgebra::Matrix3<f64> {
+        self.omega2 * nalgebra::Matrix3::identity()
+    }
 }
 
 /// No gravity at all.
@@ -98,5 +101,8 @@ impl Gravity for Weightless {
     }
     fn discrete_gradient(&self, _: &V3, _: &V3) -> V3 {
         V3::zeros()
+    }
+    fn hessian(&self, _: &V3) -> nalgebra::Matrix3<f64> {
+        nalgebra::Matrix3::zeros()
     }
 }

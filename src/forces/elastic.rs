@@ -128,7 +128,7 @@ mod tests {
     #[test]
     fn work_equals_energy_change_through_slack() {
         let t = tether();
-        let cases = [
+        let cases: [(f64, f64); 5] = [
             (0.01, 0.02),
             (0.02, -0.01),
             (-0.01, 0.005),

@@ -11,6 +11,7 @@
 
 use crate::V3;
 use crate::planet::Planet;
+use nalgebra::Matrix3;
 
 /// A gravity model: its potential, gradient and discrete gradient per unit mass.
 pub trait Gravity: Sync {
@@ -20,6 +21,8 @@ pub trait Gravity: Sync {
     fn gradient(&self, x: &V3) -> V3;
     /// Discrete gradient ∇̄V(x₀, x₁) with `∇̄V·(x₁ − x₀) = V(x₁) − V(x₀)`.
     fn discrete_gradient(&self, x0: &V3, x1: &V3) -> V3;
+    /// Hessian ∇∇V(x) [1/s²] (the implicit mode's tangent).
+    fn hessian(&self, x: &V3) -> Matrix3<f64>;
 }
 
 /// Central point-mass gravity.
@@ -44,6 +47,13 @@ impl Gravity for PointMass {
         let (r0, r1) = (x0.norm(), x1.norm());
         let dq = self.gm / (r0 * r1 * (r0 + r1));
         (2.0 * dq) * (0.5 * (x0 + x1))
+    }
+    #[inline]
+    fn hessian(&self, x: &V3) -> Matrix3<f64> {
+        // ∇∇(−μ/r) = μ(I/r³ − 3 x xᵀ/r⁵).
+        let r2 = x.norm_squared();
+        let r3 = r2 * r2.sqrt();
+        (self.gm / r3) * (Matrix3::identity() - (3.0 / r2) * x * x.transpose())
     }
 }
 
@@ -112,6 +122,28 @@ impl Gravity for J2 {
         g.z += dz;
         g
     }
+    fn hessian(&self, x: &V3) -> Matrix3<f64> {
+        // V(q, z): ∇V = 2V_q x + V_z ẑ, so
+        // ∇∇V = 2V_q I + 4V_qq x xᵀ + 2V_qz (x ẑᵀ + ẑ xᵀ) + V_zz ẑ ẑᵀ.
+        let q = x.norm_squared();
+        let r = q.sqrt();
+        let q32 = q * r;
+        let q52 = q32 * q;
+        let q72 = q52 * q;
+        let q92 = q72 * q;
+        let z = x.z;
+        let z2 = z * z;
+        let k = self.k;
+        let vq = 0.5 * self.gm / q32 + k * (-7.5 * z2 / q72 + 1.5 / q52);
+        let vqq = -0.75 * self.gm / q52 + k * (26.25 * z2 / q92 - 3.75 / q72);
+        let vqz = -15.0 * k * z / q72;
+        let vzz = 6.0 * k / q52;
+        let ez = V3::z();
+        let mut h = (2.0 * vq) * Matrix3::identity() + (4.0 * vqq) * x * x.transpose();
+        h += (2.0 * vqz) * (x * ez.transpose() + ez * x.transpose());
+        h[(2, 2)] += vzz;
+        h
+    }
 }
 
 #[cfg(test)]
@@ -138,6 +170,15 @@ mod tests {
         );
         let lim = g.discrete_gradient(&x0, &x0);
         assert!((lim - g.gradient(&x0)).norm() < 1e-13 * lim.norm());
+        // Hessian against a central difference of the gradient.
+        let h = g.hessian(&x0);
+        for k in 0..3 {
+            let mut e = V3::zeros();
+            e[k] = 10.0;
+            let fd = (g.gradient(&(x0 + e)) - g.gradient(&(x0 - e))) / 20.0;
+            let col = h.column(k).into_owned();
+            assert!((fd - col).norm() < 1e-6 * h.norm(), "{k}: {fd} vs {col}");
+        }
     }
 
     #[test]
