@@ -396,8 +396,9 @@ pub fn run_campaign(c: &Campaign, opts: &ExecOptions) -> Result<Outcome, Campaig
                 )));
             }
             outcome.already_done = present;
-            outcome.removed_tmp = resume::remove_stale_tmp(&runs, shard)?;
+            // Numbering continues after every name this shard ever used, leftovers included.
             let first_seq = resume::next_seq(&runs, shard)?;
+            outcome.removed_tmp = resume::remove_stale_tmp(&runs, shard)?;
             let todo: Vec<u64> = shard
                 .ids(c.run_count)
                 .filter(|&id| !scan.ids.contains(id))

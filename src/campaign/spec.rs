@@ -492,7 +492,7 @@ fn unknown_path(key: &str, path: &str, base: &toml::Value) -> SpecError {
         .unwrap_or_default();
     let hint = match base.get(head).and_then(|t| t.as_table()) {
         Some(t) => format!(
-            "a scene parameter; `{head}` has {}",
+            "a scene parameter; `{head}` has {} (and optional keys the base scene leaves out)",
             t.keys()
                 .map(|k| format!("{head}.{k}"))
                 .collect::<Vec<_>>()
