@@ -271,7 +271,6 @@ sigma = 0.004
     );
 }
 
-#[cfg(debug_assertions)]
 #[test]
 fn a_panicking_run_is_a_row() {
     let tmp = tempfile::tempdir().unwrap();

@@ -18,6 +18,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import polars as pl
+import pyarrow.parquet as pq
 import pytest
 
 from analysis import io as aio
@@ -83,3 +85,64 @@ def test_readme_examples_agree_on_real_campaign(campaign_dir, limit):
     pol = lightest_design_polars(campaign_dir, limit)
     pan = lightest_design_pandas(campaign_dir, limit)
     assert pol == pan
+
+
+REQUIRED_COLUMNS = [
+    "run_id", "grid_index", "sample",
+    "periapse_altitude_m", "eccentricity", "tether_length_m", "tether_diameter_m",
+    "segments", "rho_b", "mode", "orbiter_mass_kg", "probe_mass_kg",
+    "peak_strain", "peak_strain_element", "peak_strain_time_s", "peak_stress_pa",
+    "peak_strain_pass", "strain_limit_exceeded", "strength_exceeded",
+    "slack_events", "slack_events_pass", "slack_time_s",
+    "apoapse_start_m", "apoapse_end_m", "delta_apoapse_m", "periapse_end_m",
+    "min_probe_altitude_m", "pass_start_s", "steps", "dt_s",
+    "corrector_iterations_mean", "corrector_iterations_max", "wall_time_s",
+    "status", "status_detail", "tether_mass_kg",
+]
+
+
+def test_campaign_parquet_schema_metadata_and_readers(campaign_dir):
+    """The part files as pyarrow, polars and pandas see them (ci_small: 8 runs)."""
+    import json
+
+    import pandas as pd
+    import pyarrow as pa
+    import pyarrow.dataset as ds
+
+    runs = campaign_dir / "runs"
+    files = sorted(runs.glob("*.parquet"))
+    assert files, "no part files"
+    assert not list(runs.glob("*.tmp")), "temporary part files left behind"
+    meta = json.loads((campaign_dir / "campaign.json").read_text())
+    assert meta["run_count"] == 8 and meta["kind"] == "grid"
+    assert meta["spec_text"] == (REPO_ROOT / SPEC).read_text()
+
+    schema = pq.read_schema(files[0])
+    missing = [c for c in REQUIRED_COLUMNS if c not in schema.names]
+    assert not missing, f"missing columns {missing}"
+    assert schema.names[:3] == ["run_id", "grid_index", "sample"]
+    assert schema.field("run_id").type == pa.uint64()
+    assert schema.field("status").type == pa.string()
+    assert schema.field("delta_apoapse_m").type == pa.float64()
+    assert schema.field("delta_apoapse_m").metadata[b"unit"] == b"m"
+    assert schema.field("peak_strain").metadata[b"unit"] == b"1"
+    for f in files:
+        kv = pq.read_metadata(f).metadata
+        assert kv[b"spec_hash"].decode() == meta["spec_hash"]
+        assert kv[b"campaign"].decode() == "ci_small"
+        assert b"aerotether_version" in kv
+        assert pq.read_schema(f) == schema
+
+    assert pl.scan_parquet(str(runs / "*.parquet")).collect().height == 8
+    assert len(pd.read_parquet(runs)) == 8
+    table = ds.dataset(runs).to_table()
+    assert table.num_rows == 8
+
+    df = table.to_pandas().sort_values("run_id")
+    assert list(df["run_id"]) == list(range(8))
+    ok = df[df["status"] == "ok"]
+    assert len(ok) > 0
+    assert (ok["apoapse_end_m"] < ok["apoapse_start_m"]).all()
+    # The runs start before the atmospheric pass and end after it.
+    assert ok["pass_start_s"].notna().all()
+    assert ((ok["pass_start_s"] > 0) & (ok["pass_start_s"] < 2000)).all()

@@ -175,9 +175,9 @@ pub fn status_row(c: &Campaign, p: &RunParams, status: &str, detail: &str) -> Ve
     row
 }
 
-#[cfg(debug_assertions)]
+/// Test hook: the run whose id is in `AEROTETHER_TEST_PANIC_RUN` panics (read once), to
+/// exercise the `panic` rows end to end.
 fn injected_panic(run_id: u64) {
-    // Test hook (debug builds only): make one run panic to exercise the `panic` rows.
     static ID: std::sync::OnceLock<Option<u64>> = std::sync::OnceLock::new();
     let id = ID.get_or_init(|| {
         std::env::var("AEROTETHER_TEST_PANIC_RUN")
@@ -188,9 +188,6 @@ fn injected_panic(run_id: u64) {
         panic!("injected panic in run {run_id} (AEROTETHER_TEST_PANIC_RUN)");
     }
 }
-
-#[cfg(not(debug_assertions))]
-fn injected_panic(_run_id: u64) {}
 
 /// Expands, builds and runs one run; the row in the campaign's column order.
 pub fn run_one(c: &Campaign, run_id: u64, ws: &mut Workspace) -> Vec<Value> {
