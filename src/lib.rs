@@ -23,6 +23,7 @@ pub mod observe;
 pub mod orbit;
 pub mod planet;
 pub mod problems;
+pub mod report;
 pub mod run;
 pub mod scene;
 pub mod stepper;

@@ -79,6 +79,9 @@ enum Command {
         /// Campaign output directory.
         dir: PathBuf,
     },
+    /// Work-precision report of one scene: every stepper mode, RK4 and DOP853 against a tight
+    /// reference; writes DIR/precision.parquet, DIR/reference.json and (via analysis/) the plot.
+    Precision(aerotether::report::cli::PrecisionArgs),
     /// Write a Slurm job-array script (one task per shard) and optionally submit it.
     Slurm {
         /// Campaign file (TOML).
@@ -194,6 +197,10 @@ fn dispatch(cmd: Command) -> Result<ExitCode, CliError> {
         Command::Status { dir } => match cli::status_cmd(&dir) {
             Ok(code) => Ok(ExitCode::from(code)),
             Err(e) => Err(CliError::Exit(2, e.to_string())),
+        },
+        Command::Precision(args) => match aerotether::report::cli::cli(&args) {
+            Ok(()) => Ok(ExitCode::SUCCESS),
+            Err(e) => Err(CliError::Exit(e.exit_code(), e.to_string())),
         },
         Command::Slurm {
             spec,

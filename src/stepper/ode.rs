@@ -67,6 +67,22 @@ impl<'s, G: Gravity, A: Aero> LumpedOde<'s, G, A> {
     }
 }
 
+impl<G: Gravity, A: Aero> LumpedOde<'_, G, A> {
+    /// Power of the drag forces `Σ F_drag,i·v_i` [W] at the state of the last right-hand-side
+    /// evaluation (0 without atmosphere): integrated along the solution it gives the drag work
+    /// at the integrator's own order.
+    pub fn drag_power(&self) -> f64 {
+        if !A::ACTIVE {
+            return 0.0;
+        }
+        self.drag
+            .iter()
+            .zip(&self.v)
+            .map(|(d, v)| d.force.dot(v))
+            .sum()
+    }
+}
+
 impl<G: Gravity, A: Aero> OdeSystem for LumpedOde<'_, G, A> {
     fn dim(&self) -> usize {
         6 * self.masses.len()

@@ -241,6 +241,24 @@ fn dop853_piecewise<S: OdeSystem>(
     rtol: f64,
     atol: f64,
 ) -> Result<(Vec<Vec<f64>>, RefStats), RefError> {
+    let mut out = Vec::with_capacity(stops.len());
+    let stats = dop853_streamed(sys, t0, y0, stops, rtol, atol, |_, _, y| {
+        out.push(y.to_vec())
+    })?;
+    Ok((out, stats))
+}
+
+/// Integrates with DOP853 from `t0` through each of `stops` in turn (monotone away from
+/// `t0`), handing the state at every stop to `sink(index, time, state)` as it is reached.
+fn dop853_streamed<S: OdeSystem, F: FnMut(usize, f64, &[f64])>(
+    sys: &mut S,
+    t0: f64,
+    y0: &[f64],
+    stops: &[f64],
+    rtol: f64,
+    atol: f64,
+    mut sink: F,
+) -> Result<RefStats, RefError> {
     let ndim = sys.dim();
     check_dim(ndim, y0.len())?;
     check_time("t0", t0)?;
@@ -262,7 +280,6 @@ fn dop853_piecewise<S: OdeSystem>(
     }
 
     let mut stats = RefStats::default();
-    let mut out = Vec::with_capacity(stops.len());
     let mut bridge = Bridge {
         sys,
         sign,
@@ -274,8 +291,10 @@ fn dop853_piecewise<S: OdeSystem>(
     let x_last = sign * t_last;
     if x_last <= x0 {
         // Nothing to integrate: every stop equals t0.
-        out.resize(stops.len(), y0.to_vec());
-        return Ok((out, stats));
+        for (i, &t) in stops.iter().enumerate() {
+            sink(i, t, y0);
+        }
+        return Ok(stats);
     }
 
     let h_ini = initial_step(&mut bridge, x0, y0, x_last - x0, rtol, atol)
@@ -310,7 +329,7 @@ fn dop853_piecewise<S: OdeSystem>(
     }
 
     let mut x = x0;
-    for &t in stops {
+    for (i, &t) in stops.iter().enumerate() {
         let x_next = sign * t;
         if x_next > x {
             if let Err(e) = solver.solve(&mut y, x, x_next, None, &mut bridge, None) {
@@ -336,10 +355,10 @@ fn dop853_piecewise<S: OdeSystem>(
             }
             x = x_next;
         }
-        out.push(y.as_data().clone());
+        sink(i, t, y.as_data());
     }
     stats.evaluations = bridge.evaluations;
-    Ok((out, stats))
+    Ok(stats)
 }
 
 /// Adaptive Dormand–Prince 8(5,3) (DOP853) via russell_ode::Method::DoPri8.
@@ -393,6 +412,25 @@ pub fn dop853_at<S: OdeSystem>(
     atol: f64,
 ) -> Result<(Vec<Vec<f64>>, RefStats), RefError> {
     dop853_piecewise(sys, t0, y0, times, rtol, atol)
+}
+
+/// Same as [`dop853_at`], but hands each output state to `sink(index, time, state)` as soon
+/// as it is reached instead of collecting them: constant memory for long, fine output grids
+/// (the work-precision report samples strains this way). Returns the work counters.
+///
+/// # Errors
+///
+/// As [`dop853_at`]; the sink has seen the states of the stops reached before the failure.
+pub fn dop853_each<S: OdeSystem>(
+    sys: &mut S,
+    t0: f64,
+    y0: &[f64],
+    times: &[f64],
+    rtol: f64,
+    atol: f64,
+    sink: impl FnMut(usize, f64, &[f64]),
+) -> Result<RefStats, RefError> {
+    dop853_streamed(sys, t0, y0, times, rtol, atol, sink)
 }
 
 /// Fixed-step classical RK4 with n steps of dt = (t1-t0)/n, no allocation inside the loop (preallocate k1..k4, tmp).

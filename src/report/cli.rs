@@ -1,0 +1,232 @@
+//! `aerotether precision SCENE.toml [--out DIR] [--repeats N] [--quick]`: runs the
+//! work-precision report of one scene, writes `DIR/precision.parquet` and
+//! `DIR/reference.json`, then draws `DIR/precision.png` and `DIR/precision.md` with
+//! `python3 -m analysis.precision DIR` when the `analysis` package imports (else prints that
+//! command).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use crate::error::SpecError;
+use crate::scene::SceneSpec;
+
+use super::precision::{PrecisionOptions, precision_report, stepper_modes, write_precision_report};
+
+/// Arguments of `aerotether precision`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct PrecisionArgs {
+    /// Scene file (TOML).
+    pub scene: PathBuf,
+    /// Output directory [default: out/precision/NAME].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Timed repeats per method and setting; the table holds the median [default: 3].
+    #[arg(long)]
+    pub repeats: Option<usize>,
+    /// A small report (rho_b 0.5 and 1, 3 rungs, 3 tolerances, 1 repeat) for tests.
+    #[arg(long)]
+    pub quick: bool,
+    /// rho_b values of the generalized-alpha ladders, e.g. `--rho 0,0.5,0.9,1`.
+    #[arg(long, value_delimiter = ',')]
+    pub rho: Option<Vec<f64>>,
+    /// Regular rungs of the step ladder (the coarsest at Omega <= 1.8 and its halvings).
+    #[arg(long)]
+    pub rungs: Option<usize>,
+    /// Rungs coarser than Omega = 1.8 (Omega 3.6, 7.2, ...).
+    #[arg(long)]
+    pub extra_coarse_rungs: Option<usize>,
+    /// Stepper modes to run [default: every mode], e.g. `--modes one-pass,converged`.
+    #[arg(long, value_delimiter = ',')]
+    pub modes: Option<Vec<String>>,
+    /// DOP853 tolerances [default: 1e-3 ... 1e-11 by decades].
+    #[arg(long, value_delimiter = ',')]
+    pub rtols: Option<Vec<f64>>,
+    /// Steps of the coarser Richardson run [default: the second-finest rung].
+    #[arg(long)]
+    pub richardson_steps: Option<u64>,
+    /// Do not call the Python plotting step.
+    #[arg(long)]
+    pub no_plot: bool,
+    /// No progress lines.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Why `aerotether precision` failed.
+#[derive(Debug)]
+pub enum PrecisionCliError {
+    /// Invalid scene or options (exit code 2).
+    Input(SpecError),
+    /// Output could not be written (exit code 1).
+    Io(std::io::Error),
+}
+
+impl std::fmt::Display for PrecisionCliError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            PrecisionCliError::Input(e) => write!(f, "{e}"),
+            PrecisionCliError::Io(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl std::error::Error for PrecisionCliError {}
+
+impl PrecisionCliError {
+    /// The process exit code.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            PrecisionCliError::Input(_) => 2,
+            PrecisionCliError::Io(_) => 1,
+        }
+    }
+}
+
+/// The options the arguments select.
+pub fn options_from(args: &PrecisionArgs) -> Result<PrecisionOptions, SpecError> {
+    let mut o = if args.quick {
+        PrecisionOptions::quick()
+    } else {
+        PrecisionOptions::default()
+    };
+    if let Some(r) = args.repeats {
+        if r == 0 {
+            return Err(SpecError::new("--repeats", r, "an integer >= 1"));
+        }
+        o.repeats = r;
+    }
+    if let Some(r) = &args.rho {
+        if r.is_empty() || r.iter().any(|x| !(0.0..=1.0).contains(x)) {
+            return Err(SpecError::new(
+                "--rho",
+                format!("{r:?}"),
+                "values in [0, 1]",
+            ));
+        }
+        o.rho_values = r.clone();
+    }
+    if let Some(n) = args.rungs {
+        if n < 2 {
+            return Err(SpecError::new("--rungs", n, "an integer >= 2"));
+        }
+        o.rungs = n;
+    }
+    if let Some(n) = args.extra_coarse_rungs {
+        o.extra_coarse_rungs = n;
+    }
+    if let Some(names) = &args.modes {
+        let all = stepper_modes();
+        let mut modes = Vec::new();
+        for n in names {
+            match all.iter().find(|m| m.as_str() == n) {
+                Some(m) => modes.push(*m),
+                None => {
+                    let known: Vec<&str> = all.iter().map(|m| m.as_str()).collect();
+                    return Err(SpecError::new("--modes", n, known.join(", ")));
+                }
+            }
+        }
+        o.modes = Some(modes);
+    }
+    if let Some(r) = &args.rtols {
+        if r.iter().any(|x| !(*x > 0.0 && *x < 1.0)) {
+            return Err(SpecError::new(
+                "--rtols",
+                format!("{r:?}"),
+                "values in (0, 1)",
+            ));
+        }
+        o.rtols = r.clone();
+    }
+    if let Some(n) = args.richardson_steps {
+        o.richardson_steps = Some(n);
+    }
+    Ok(o)
+}
+
+/// The repository root holding `analysis/precision.py`: the working directory, else the
+/// crate's source directory.
+fn analysis_root() -> Option<PathBuf> {
+    let candidates = [
+        std::env::current_dir().ok(),
+        Some(PathBuf::from(env!("CARGO_MANIFEST_DIR"))),
+    ];
+    candidates
+        .into_iter()
+        .flatten()
+        .find(|d| d.join("analysis").join("precision.py").is_file())
+}
+
+/// Runs `python3 -m analysis.precision DIR` if the package imports; returns whether it ran.
+fn plot(dir: &Path, quiet: bool) -> bool {
+    let dir = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
+    let command = format!("python3 -m analysis.precision {}", dir.display());
+    let Some(root) = analysis_root() else {
+        eprintln!("analysis/ not found; to plot, run from the repository root: {command}");
+        return false;
+    };
+    let imports = Command::new("python3")
+        .args(["-c", "import analysis.precision"])
+        .current_dir(&root)
+        .output()
+        .map(|o| o.status.success())
+        .unwrap_or(false);
+    if !imports {
+        eprintln!(
+            "python3 cannot import analysis.precision; to plot, run in {}: {command}",
+            root.display()
+        );
+        return false;
+    }
+    let mut c = Command::new("python3");
+    c.args(["-m", "analysis.precision"]).arg(&dir);
+    if quiet {
+        c.arg("--quiet");
+    }
+    match c.current_dir(&root).status() {
+        Ok(s) if s.success() => true,
+        _ => {
+            eprintln!("plotting failed; run in {}: {command}", root.display());
+            false
+        }
+    }
+}
+
+/// The whole command: read the scene, run the report, write it, plot it.
+pub fn cli(args: &PrecisionArgs) -> Result<(), PrecisionCliError> {
+    let spec = SceneSpec::from_file(&args.scene).map_err(PrecisionCliError::Input)?;
+    let opts = options_from(args).map_err(PrecisionCliError::Input)?;
+    let name = if spec.name.is_empty() {
+        args.scene
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "scene".into())
+    } else {
+        spec.name.clone()
+    };
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join("precision").join(&name));
+    let quiet = args.quiet;
+    let mut progress = |line: &str| {
+        if !quiet {
+            eprintln!("{line}");
+        }
+    };
+    let report = precision_report(&spec, &opts, &mut progress)
+        .map_err(|e| PrecisionCliError::Input(e.in_file(&args.scene)))?;
+    write_precision_report(&out, &report).map_err(PrecisionCliError::Io)?;
+    if !quiet {
+        eprint!("{}", report.summary_text());
+        eprintln!(
+            "wrote {} and {}",
+            out.join("precision.parquet").display(),
+            out.join("reference.json").display()
+        );
+    }
+    if !args.no_plot {
+        plot(&out, quiet);
+    }
+    Ok(())
+}

@@ -1,0 +1,18 @@
+//! Reports assembled from many runs of one scene.
+//!
+//! - [`precision`]: the work-precision report — every generalized-α mode over a ladder of steps
+//!   and ρ_b, fixed-step RK4 and adaptive DOP853 on the identical lumped-mass model, each
+//!   measured against a tight reference (DOP853, cross-checked by Richardson extrapolation) and
+//!   costed in CPU time, steps and force evaluations (`aerotether precision`);
+//! - [`baselines`]: the RK4 and DOP853 runs of that report, observed like a generalized-α run
+//!   (strain peaks, slack events, pass window, drag work), and the CPU timer;
+//! - [`cli`]: the `aerotether precision` command (arguments, output, plotting).
+
+pub mod baselines;
+pub mod cli;
+pub mod precision;
+
+pub use precision::{
+    Method, Observation, PrecisionOptions, PrecisionReport, PrecisionRow, Quantity,
+    precision_report, stepper_modes, write_precision_report,
+};
