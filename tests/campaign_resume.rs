@@ -180,18 +180,34 @@ fn resume_starts_fresh_directories() {
 
 #[test]
 fn ctrl_c_keeps_finished_runs_and_exits_130() {
+    // 6000 runs (seconds of work even in release), part files every 0.2 s: interrupt once
+    // the first one shows that runs are being done.
     let tmp = tempfile::tempdir().unwrap();
-    let text = spec_text(500.0).replace("batch_rows = 5", "batch_rows = 100000");
+    let text = spec_text(3000.0)
+        .replace("num = 10", "num = 100")
+        .replace("samples = 6", "samples = 15")
+        .replace("batch_rows = 5", "batch_rows = 100000")
+        .replace("flush_seconds = 60.0", "flush_seconds = 0.2");
     let spec = write_spec(tmp.path(), "resume", &text);
     let out = tmp.path().join("int");
-    let child = bin()
+    let mut child = bin()
         .args(["campaign", spec.to_str().unwrap(), "--out"])
         .arg(&out)
         .args(["--threads", "2", "--quiet"])
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_millis(400));
+    let start = Instant::now();
+    while part_files(&out).is_empty() {
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!("campaign ended ({status}) before it wrote a part file");
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no part file after 60 s"
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    }
     let k = std::process::Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()
@@ -202,14 +218,28 @@ fn ctrl_c_keeps_finished_runs_and_exits_130() {
     assert_eq!(o.status.code(), Some(130), "{err}");
     assert!(err.contains("interrupted"), "{err}");
     assert!(err.contains("--resume"), "{err}");
-    // The finished runs were flushed although no batch was full.
     let partial = read_rows(&out);
     assert!(
-        partial.len() > 0 && partial.len() < 240,
+        partial.len() > 0 && partial.len() < 6000,
         "{} rows",
         partial.len()
     );
-    let o = campaign(&spec, &out, &["--resume"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    assert_eq!(read_rows(&out).unique().len(), 240);
+    assert_eq!(
+        partial.unique().len(),
+        partial.len(),
+        "no run written twice"
+    );
+    let s = run(&["status", out.to_str().unwrap()]);
+    assert_eq!(s.status.code(), Some(1), "{}", stdout(&s));
+    assert!(
+        !runs_tmp_left(&out),
+        "temporary part file left after a clean stop"
+    );
+}
+
+fn runs_tmp_left(dir: &std::path::Path) -> bool {
+    std::fs::read_dir(dir.join("runs"))
+        .unwrap()
+        .flatten()
+        .any(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
 }

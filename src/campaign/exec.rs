@@ -298,12 +298,12 @@ impl Reporter {
             ProgressMode::Auto => {
                 let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
                 let style = ProgressStyle::with_template(
-                    "{spinner} {elapsed_precise} [{wide_bar}] {pos}/{len} runs, {per_sec}, ETA {eta}, {msg}",
+                    "{spinner} {elapsed_precise} [{wide_bar}] {pos}/{len} runs, {msg}",
                 )
                 .unwrap_or_else(|_| ProgressStyle::default_bar())
                 .progress_chars("=> ");
                 bar.set_style(style);
-                bar.set_message("failures 0");
+                bar.set_message("0.0 runs/s, ETA ?, failures 0");
                 bar.enable_steady_tick(Duration::from_millis(200));
                 Reporter::Bar(bar)
             }
@@ -321,7 +321,13 @@ impl Reporter {
         match self {
             Reporter::Bar(bar) => {
                 bar.set_position(done);
-                bar.set_message(format!("failures {failures}"));
+                let rate = done as f64 / bar.elapsed().as_secs_f64().max(1e-9);
+                let eta = if done > 0 {
+                    format!("{:.0} s", (total - done.min(total)) as f64 / rate)
+                } else {
+                    "?".into()
+                };
+                bar.set_message(format!("{rate:.1} runs/s, ETA {eta}, failures {failures}"));
                 if finished {
                     bar.finish_and_clear();
                 }
