@@ -64,6 +64,18 @@ pub fn campaign(a: &CampaignArgs) -> Result<u8, CampaignError> {
     };
     let threads = threads_arg(a.threads)?;
     let out = a.out.clone().unwrap_or_else(|| default_out(&c));
+    if !a.quiet
+        && let Ok(m) = super::meta::read(&out)
+        && m.spec_hash == c.spec_hash
+        && m.aerotether_version != super::meta::VERSION
+    {
+        eprintln!(
+            "warning: {} was started by aerotether {}, this is {}: rows of the two versions may differ",
+            out.display(),
+            m.aerotether_version,
+            super::meta::VERSION
+        );
+    }
     let stop = Arc::new(AtomicBool::new(false));
     install_ctrl_c(stop.clone(), a.quiet)?;
     let opts = ExecOptions {

@@ -39,6 +39,8 @@ pub struct Estimate {
     pub total_node_steps: f64,
     /// Calibration: (run id, node-steps run, wall seconds, whether cut short).
     pub calibration: Option<(u64, u64, f64, bool)>,
+    /// Measured per-run cost besides stepping (expansion, scene build, row) [s].
+    pub setup_seconds: Option<f64>,
     /// Estimated CPU seconds.
     pub cpu_seconds: Option<f64>,
     /// Estimated wall seconds on `threads`.
@@ -103,8 +105,28 @@ pub fn estimate(c: &Campaign, threads: usize) -> Estimate {
         let wall = t.elapsed().as_secs_f64();
         (id, s.nodes() as u64 * out.summary.steps.max(1), wall, cut)
     });
+    // Per-run cost besides stepping: expansion (TOML tree, deserialisation), the scene build and
+    // the row; it dominates campaigns of tiny runs. Timed on whole runs when they are cheap.
+    let setup = calibration.map(|(id, _, wall, cut)| {
+        let reps = 5;
+        let t = Instant::now();
+        if !cut && wall < 0.02 {
+            let mut ws = Workspace::new();
+            for _ in 0..reps {
+                let _ = std::hint::black_box(super::exec::run_one(c, id, &mut ws));
+            }
+            (t.elapsed().as_secs_f64() / reps as f64 - wall).max(0.0)
+        } else {
+            for _ in 0..reps {
+                let _ = std::hint::black_box(scene_of(c, id));
+            }
+            t.elapsed().as_secs_f64() / reps as f64
+        }
+    });
     let per_node_step = calibration.map(|(_, ns, wall, _)| wall / ns as f64);
-    let cpu = per_node_step.map(|t| t * total_node_steps);
+    let cpu = per_node_step
+        .zip(setup)
+        .map(|(t, s)| t * total_node_steps + s * n as f64);
     Estimate {
         shown,
         sampled: k,
@@ -112,6 +134,7 @@ pub fn estimate(c: &Campaign, threads: usize) -> Estimate {
         mean_node_steps: mean,
         total_node_steps,
         calibration,
+        setup_seconds: setup,
         cpu_seconds: cpu,
         wall_seconds: cpu.map(|c| c / threads.max(1) as f64),
         threads,
@@ -240,6 +263,13 @@ impl Estimate {
                         ""
                     }
                 );
+                if let Some(setup) = self.setup_seconds {
+                    let _ = writeln!(
+                        s,
+                        "setup        {:.1} us per run (expansion, scene build, row)",
+                        setup * 1e6
+                    );
+                }
                 let _ = writeln!(
                     s,
                     "estimate     {} CPU, {} wall on {} threads",

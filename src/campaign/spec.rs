@@ -747,11 +747,11 @@ impl Campaign {
 
         // Execution.
         let ex = &spec.execution;
-        if ex.batch_rows == 0 || ex.batch_rows > 10_000_000 {
+        if ex.batch_rows == 0 || ex.batch_rows > 1_000_000 {
             return Err(SpecError::new(
                 "execution.batch_rows",
                 ex.batch_rows,
-                "an integer from 1 to 10000000",
+                "an integer from 1 to 1000000 (a batch is held in memory)",
             ));
         }
         if !(ex.flush_seconds.is_finite() && ex.flush_seconds > 0.0) {
