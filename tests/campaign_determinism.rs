@@ -69,6 +69,7 @@ fn threads_and_shards_give_identical_rows() {
     let text = stdout(&s);
     assert!(text.contains("missing    12: 1, 3, 5"), "{text}");
     assert!(text.contains("incomplete"), "{text}");
+    assert!(text.contains("shards     of 2: incomplete 1\n"), "{text}");
 
     // Shard 1 of 2 into the same directory (no --resume needed: none of its ids are there).
     let o = campaign(&spec, &sharded, &["--shard", "1/2", "--threads", "1"]);

@@ -46,6 +46,9 @@ pub struct StatusReport {
     pub by_status: BTreeMap<String, u64>,
     /// Temporary part files (being written, or left by a killed process).
     pub tmp_files: usize,
+    /// For each shard count N the part files were written with (N > 1), the shards K with
+    /// missing ids: what to re-submit (`sbatch --array=K,...`).
+    pub incomplete_shards: Vec<(u64, Vec<u64>)>,
 }
 
 impl StatusReport {
@@ -99,6 +102,15 @@ impl StatusReport {
             s.push_str(&format!(
                 "temporary  {} part files being written or left by a killed run (removed by --resume)\n",
                 self.tmp_files
+            ));
+        }
+        for (n, ks) in &self.incomplete_shards {
+            s.push_str(&format!(
+                "shards     of {n}: incomplete {}\n",
+                ks.iter()
+                    .map(|k| k.to_string())
+                    .collect::<Vec<_>>()
+                    .join(",")
             ));
         }
         let failures: Vec<String> = self
@@ -185,6 +197,28 @@ pub fn status(dir: &Path) -> Result<StatusReport, CampaignError> {
     let (duplicate_ranges, duplicate_range_count) = ranges(scan.ids.duplicates(), MAX_RANGES);
     let duplicates = scan.ids.duplicates().count() as u64;
     let (missing_ranges, missing_range_count) = ranges(scan.ids.missing(), MAX_RANGES);
+    let mut counts: Vec<u64> = scan
+        .files
+        .iter()
+        .filter_map(|f| f.file_name())
+        .filter_map(|n| super::sink::parse_part_name(&n.to_string_lossy()))
+        .map(|(shard, _)| shard.count)
+        .filter(|&n| n > 1)
+        .collect();
+    counts.sort_unstable();
+    counts.dedup();
+    let incomplete_shards = counts
+        .into_iter()
+        .map(|n| {
+            let mut hit = vec![false; n as usize];
+            for id in scan.ids.missing() {
+                hit[(id % n) as usize] = true;
+            }
+            let ks: Vec<u64> = (0..n).filter(|&k| hit[k as usize]).collect();
+            (n, ks)
+        })
+        .filter(|(_, ks)| !ks.is_empty())
+        .collect();
     Ok(StatusReport {
         name: m.name,
         spec_hash: m.spec_hash,
@@ -201,6 +235,7 @@ pub fn status(dir: &Path) -> Result<StatusReport, CampaignError> {
         out_of_range: scan.ids.out_of_range,
         by_status: scan.statuses,
         tmp_files,
+        incomplete_shards,
     })
 }
 
