@@ -15,7 +15,10 @@ use crate::forces::gravity::Gravity;
 use crate::observe::{StrainObserver, TimeSeries};
 use crate::orbit::apsides;
 use crate::scene::{GravityChoice, Scene};
+use crate::scene::spec::StepperMode;
+use crate::stepper::Stepper;
 use crate::stepper::genalpha::{GenAlpha, StepFailure, Workspace};
+use crate::stepper::implicit::Implicit;
 
 /// How a run ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -193,15 +196,25 @@ fn line_rate(x: &[V3], v: &[V3]) -> f64 {
     (d.cross(&dd) / d.norm_squared()).norm()
 }
 
-/// Runs a scene with the given models; the generic core of [`run_scene`].
+/// Runs a scene with the given models; the generic core of [`run_scene`]. The scene's mode
+/// picks the stepper (explicit/multi-corrector generalized-α, or the implicit Newton mode).
 pub fn run_with<G: Gravity, A: Aero>(
     scene: &Scene,
     gravity: &G,
     aero: &A,
     ws: &mut Workspace,
 ) -> RunOutput {
+    let base = stepper_for(scene, gravity, aero);
+    if scene.mode == StepperMode::Implicit {
+        drive(scene, &Implicit { base }, A::ACTIVE, ws)
+    } else {
+        drive(scene, &base, A::ACTIVE, ws)
+    }
+}
+
+/// The observed step loop, generic over the stepper.
+fn drive<S: Stepper>(scene: &Scene, stepper: &S, aero_active: bool, ws: &mut Workspace) -> RunOutput {
     let wall = Instant::now();
-    let stepper = stepper_for(scene, gravity, aero);
     stepper.init(ws, &scene.x0, &scene.v0);
     let n = scene.nodes();
     let gm = scene.planet.gm;
@@ -356,7 +369,7 @@ pub fn run_with<G: Gravity, A: Aero>(
     let e_mod = scene.tether.youngs_modulus;
     let peak = strain.peak;
     let ppass = strain.peak_pass;
-    let has_drag = A::ACTIVE && !pass_start.is_nan();
+    let has_drag = aero_active && !pass_start.is_nan();
     let finite_end = energy_end.is_finite();
     let summary = RunSummary {
         status,

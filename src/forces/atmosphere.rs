@@ -47,6 +47,12 @@ impl Exponential {
         x.norm_squared() < self.outer_radius2
     }
 
+    /// 1/H [1/m].
+    #[inline]
+    pub fn inv_scale_height(&self) -> f64 {
+        self.inv_scale_height
+    }
+
     /// Density at altitude `h` (Eq. 14) [kg/m³]; zero at or above the limit.
     #[inline]
     pub fn density(&self, h: f64) -> f64 {

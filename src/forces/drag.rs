@@ -8,6 +8,7 @@
 //! the stepper uses it in the per-node iteration mass `M_corr,i = m_i I + c_v C` (NUMERICS §3).
 
 use super::atmosphere::Exponential;
+use nalgebra::Matrix3;
 use crate::V3;
 use crate::planet::Planet;
 
@@ -48,6 +49,12 @@ pub trait Aero: Sync {
         out: &mut [DragSample],
         counters: &mut Counters,
     ) -> usize;
+
+    /// `∂F/∂x` of one node's drag at `x` given its evaluated sample (the implicit mode's
+    /// tangent; `∂F/∂v = −k|V|(I + ê êᵀ)` follows from the sample alone).
+    fn position_tangent(&self, _x: &V3, _sample: &DragSample) -> Matrix3<f64> {
+        Matrix3::zeros()
+    }
 }
 
 /// No atmosphere: no density, no drag, nothing evaluated.
@@ -119,5 +126,30 @@ impl Aero for AtmosphericDrag {
             };
         }
         inside
+    }
+
+    fn position_tangent(&self, x: &V3, s: &DragSample) -> Matrix3<f64> {
+        if s.damping == 0.0 {
+            return Matrix3::zeros();
+        }
+        // Through the density: F ∝ ρ(h), dρ/dh = −ρ/H, so ∂F/∂x = −F ∇hᵀ/H with
+        // h = |x| − R_pl(x), R_pl = a b r/√(b²ϱ² + a²z²) (ϱ² = x² + y²).
+        let (a, b) = (self.planet.equatorial_radius, self.planet.polar_radius);
+        let r = x.norm();
+        let rho2 = x.x * x.x + x.y * x.y;
+        let s2 = b * b * rho2 + a * a * x.z * x.z;
+        let sq = s2.sqrt();
+        let grad_s2 = V3::new(2.0 * b * b * x.x, 2.0 * b * b * x.y, 2.0 * a * a * x.z);
+        let grad_rpl = a * b * (x / (r * sq) - (0.5 * r / (s2 * sq)) * grad_s2);
+        let grad_h = x / r - grad_rpl;
+        let mut t = -self.atmosphere.inv_scale_height() * s.force * grad_h.transpose();
+        if self.rotating {
+            // Through the wind: V = v − Ω ẑ × x, so ∂F/∂x = C·[Ω ẑ×], C = k|V|(I + ê êᵀ).
+            let w = self.planet.rotation_rate;
+            let wx = Matrix3::new(0.0, -w, 0.0, w, 0.0, 0.0, 0.0, 0.0, 0.0);
+            let c = s.damping * (Matrix3::identity() + s.direction * s.direction.transpose());
+            t += c * wx;
+        }
+        t
     }
 }

@@ -260,7 +260,10 @@ impl Scene {
             x0,
             v0,
             mode: spec.integrator.mode,
-            params: GenAlphaParams::midpoint(spec.integrator.rho_b),
+            params: match spec.integrator.mode {
+                StepperMode::Implicit => GenAlphaParams::chung_hulbert(spec.integrator.rho_b),
+                _ => GenAlphaParams::midpoint(spec.integrator.rho_b),
+            },
             dt,
             steps: steps as u64,
             omega_max,

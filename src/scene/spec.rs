@@ -322,6 +322,9 @@ pub enum StepperMode {
     OnePass,
     /// Every force iterated to the tolerance (the paper's multi-corrector).
     Converged,
+    /// Implicit generalized-α (Chung–Hulbert α_f = ρ_b/(1 + ρ_b)) solved by Newton's method:
+    /// no stability limit.
+    Implicit,
 }
 
 impl StepperMode {
@@ -330,6 +333,7 @@ impl StepperMode {
         match self {
             StepperMode::OnePass => "one-pass",
             StepperMode::Converged => "converged",
+            StepperMode::Implicit => "implicit",
         }
     }
 }
@@ -338,7 +342,7 @@ impl StepperMode {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct IntegratorSpec {
-    /// `"one-pass"` or `"converged"`.
+    /// `"one-pass"`, `"converged"` or `"implicit"`.
     #[serde(default = "default_mode")]
     pub mode: StepperMode,
     /// Spectral radius ρ_b ∈ [0, 1] (NUMERICS §1).

@@ -44,16 +44,18 @@ pub struct Workspace {
     /// Element strains at the current time (Green strain, NUMERICS §4).
     pub strain: Vec<f64>,
     /// Position increment of the step being computed [m].
-    dx: Vec<V3>,
-    v1: Vec<V3>,
-    a1: Vec<V3>,
-    f: Vec<V3>,
-    f_cons: Vec<V3>,
-    xm: Vec<V3>,
-    vm: Vec<V3>,
-    drag: Vec<DragSample>,
-    d0: Vec<V3>,
-    eps1: Vec<f64>,
+    pub(crate) dx: Vec<V3>,
+    pub(crate) v1: Vec<V3>,
+    pub(crate) a1: Vec<V3>,
+    pub(crate) f: Vec<V3>,
+    pub(crate) f_cons: Vec<V3>,
+    pub(crate) xm: Vec<V3>,
+    pub(crate) vm: Vec<V3>,
+    pub(crate) drag: Vec<DragSample>,
+    pub(crate) d0: Vec<V3>,
+    pub(crate) eps1: Vec<f64>,
+    /// Block-tridiagonal buffers of the implicit mode (empty otherwise).
+    pub(crate) implicit: crate::stepper::implicit::Scratch,
     /// Force-evaluation counters since [`GenAlpha::init`].
     pub counters: Counters,
     /// Current time [s].
@@ -68,7 +70,7 @@ impl Workspace {
         Self::default()
     }
 
-    fn resize(&mut self, nodes: usize) {
+    pub(crate) fn resize(&mut self, nodes: usize) {
         let z = V3::zeros();
         for b in [
             &mut self.x,
@@ -94,6 +96,11 @@ impl Workspace {
         self.eps1.resize(elements, 0.0);
         self.strain.clear();
         self.strain.resize(elements, 0.0);
+    }
+
+    /// Sizes the implicit mode's buffers (called by its `init` only).
+    pub(crate) fn resize_implicit(&mut self, nodes: usize) {
+        self.implicit.resize(nodes);
     }
 
     /// Drag force on each node at the last step's mid-point [N] (zero outside the atmosphere).
@@ -220,6 +227,66 @@ impl<G: Gravity, A: Aero> GenAlpha<'_, G, A> {
         counters.gravity += 1;
     }
 
+    /// The predictor of a step (Eq. 1–2): start-of-step element vectors, `Δx* = dt·v_n`,
+    /// `v* = v_n`, `a⁽⁰⁾ = a_n`. [`GenAlpha::step`] calls it first; it is public so that a bench
+    /// can set up the state on which [`GenAlpha::evaluate_forces`] is timed.
+    pub fn predict(&self, ws: &mut Workspace) {
+        let n = self.masses.len();
+        let dt = self.dt;
+        for e in 0..n - 1 {
+            ws.d0[e] = ws.x[e + 1] - ws.x[e];
+        }
+        for i in 0..n {
+            ws.dx[i] = dt * ws.v[i];
+            ws.v1[i] = ws.v[i];
+            ws.a1[i] = ws.a[i];
+        }
+    }
+
+    /// The force evaluation of one converged corrector pass on the iterate in `ws` (after
+    /// [`GenAlpha::predict`] or a step): elastic + gravity over the step and, when the model
+    /// is active, drag at the mid-point state, summed into the workspace's force buffer.
+    /// Returns the number of nodes inside the atmosphere. The state itself is not advanced.
+    pub fn evaluate_forces(&self, ws: &mut Workspace) -> usize {
+        self.pass_forces(ws, false)
+    }
+
+    /// Forces of one corrector pass into `ws.f`; with `one_pass` the conservative part is
+    /// copied from `ws.f_cons` (evaluated once per step at the predictor).
+    #[inline(always)]
+    fn pass_forces(&self, ws: &mut Workspace, one_pass: bool) -> usize {
+        let n = self.masses.len();
+        if one_pass {
+            ws.f.copy_from_slice(&ws.f_cons);
+        } else {
+            self.conservative_forces(
+                &ws.x,
+                &ws.d0,
+                &ws.strain,
+                &ws.dx,
+                &mut ws.eps1,
+                &mut ws.f,
+                &mut ws.counters,
+            );
+        }
+        let mut inside = 0;
+        if A::ACTIVE {
+            for i in 0..n {
+                ws.xm[i] = ws.x[i] + 0.5 * ws.dx[i];
+                ws.vm[i] = 0.5 * (ws.v[i] + ws.v1[i]);
+            }
+            inside = self
+                .aero
+                .evaluate(&ws.xm, &ws.vm, &mut ws.drag, &mut ws.counters);
+            if inside > 0 {
+                for i in 0..n {
+                    ws.f[i] += ws.drag[i].force;
+                }
+            }
+        }
+        inside
+    }
+
     /// Advances `ws` by one step of `dt`.
     pub fn step(&self, ws: &mut Workspace) -> Result<StepInfo, StepFailure> {
         let n = self.masses.len();
@@ -234,14 +301,7 @@ impl<G: Gravity, A: Aero> GenAlpha<'_, G, A> {
         let cv = p.damping_factor(dt);
 
         // Start-of-step element vectors and strains; predictor.
-        for e in 0..n - 1 {
-            ws.d0[e] = ws.x[e + 1] - ws.x[e];
-        }
-        for i in 0..n {
-            ws.dx[i] = dt * ws.v[i];
-            ws.v1[i] = ws.v[i];
-            ws.a1[i] = ws.a[i];
-        }
+        self.predict(ws);
 
         let one_pass = self.mode == StepperMode::OnePass;
         if one_pass {
@@ -257,36 +317,10 @@ impl<G: Gravity, A: Aero> GenAlpha<'_, G, A> {
         }
 
         let mut iterations = 0u32;
-        let mut inside = 0usize;
+        let mut inside;
         loop {
             iterations += 1;
-            if one_pass {
-                ws.f.copy_from_slice(&ws.f_cons);
-            } else {
-                self.conservative_forces(
-                    &ws.x,
-                    &ws.d0,
-                    &ws.strain,
-                    &ws.dx,
-                    &mut ws.eps1,
-                    &mut ws.f,
-                    &mut ws.counters,
-                );
-            }
-            if A::ACTIVE {
-                for i in 0..n {
-                    ws.xm[i] = ws.x[i] + 0.5 * ws.dx[i];
-                    ws.vm[i] = 0.5 * (ws.v[i] + ws.v1[i]);
-                }
-                inside = self
-                    .aero
-                    .evaluate(&ws.xm, &ws.vm, &mut ws.drag, &mut ws.counters);
-                if inside > 0 {
-                    for i in 0..n {
-                        ws.f[i] += ws.drag[i].force;
-                    }
-                }
-            }
+            inside = self.pass_forces(ws, one_pass);
 
             let mut diff2 = 0.0;
             let mut norm2 = 0.0;

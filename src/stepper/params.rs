@@ -37,6 +37,22 @@ impl GenAlphaParams {
         }
     }
 
+    /// Chung & Hulbert's implicit generalized-α (NUMERICS §2, last paragraph):
+    /// `α_f = ρ_b/(1 + ρ_b)`, `β = (1 − α_m + α_f)²/4`, high-frequency spectral radius ρ_b.
+    pub fn chung_hulbert(rho_b: f64) -> Self {
+        let alpha_m = (2.0 * rho_b - 1.0) / (rho_b + 1.0);
+        let alpha_f = rho_b / (1.0 + rho_b);
+        let gamma = 0.5 - alpha_m + alpha_f;
+        let beta = 0.25 * (1.0 - alpha_m + alpha_f).powi(2);
+        GenAlphaParams {
+            rho_b,
+            alpha_m,
+            alpha_f,
+            gamma,
+            beta,
+        }
+    }
+
     /// One-pass stability limit Ω_s = ω·dt (NUMERICS §2): `Ω_s² = 12(1+ρ)(2−ρ)/(10 − 5ρ + ρ²)`.
     pub fn one_pass_stability_limit(&self) -> f64 {
         let r = self.rho_b;

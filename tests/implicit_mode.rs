@@ -1,0 +1,158 @@
+//! Issue 5: the implicit Newton mode. On the linear oscillator its spectral radius at
+//! Ω = 1e3 is ρ_b (± 1e-3) and it is second-order accurate; on a stiff many-segment tether it
+//! runs at steps far beyond the explicit limit.
+
+use aerotether::V3;
+use aerotether::forces::drag::NoAero;
+use aerotether::forces::elastic::ElasticTether;
+use aerotether::problems::{self, Harmonic, scene_with};
+use aerotether::run::{Status, run_scene};
+use aerotether::scene::Scene;
+use aerotether::stepper::genalpha::{GenAlpha, Workspace};
+use aerotether::stepper::implicit::Implicit;
+use aerotether::stepper::params::GenAlphaParams;
+use aerotether::scene::spec::StepperMode;
+use nalgebra::Matrix3;
+
+fn oscillator(rho_b: f64, dt: f64) -> (Matrix3<f64>, f64) {
+    let masses = [1.0];
+    let gravity = Harmonic { omega2: 1.0 };
+    let base = GenAlpha {
+        masses: &masses,
+        tether: ElasticTether { element_length: 1.0, area: 1.0, youngs_modulus: 1.0 },
+        gravity: &gravity,
+        aero: &NoAero,
+        params: GenAlphaParams::chung_hulbert(rho_b),
+        dt,
+        mode: StepperMode::Implicit,
+        // Linear: Newton is exact in one iteration; the second only measures round-off, which
+        // grows with dt² (relative 3e-9 at Omega = 1e4).
+        tolerance: 1e-6,
+        max_iterations: 10,
+        position_floor: 1e-300,
+        drag_mass: Default::default(),
+    };
+    let st = Implicit { base };
+    let mut ws = Workspace::new();
+    st.init(&mut ws, &[V3::zeros()], &[V3::zeros()]);
+    let mut m = Matrix3::zeros();
+    for k in 0..3 {
+        let mut s = [0.0; 3];
+        s[k] = 1.0;
+        ws.x[0] = V3::new(s[0], 0.0, 0.0);
+        ws.v[0] = V3::new(s[1] / dt, 0.0, 0.0);
+        ws.a[0] = V3::new(s[2] / (dt * dt), 0.0, 0.0);
+        st.step(&mut ws).expect("linear Newton converges");
+        m[(0, k)] = ws.x[0].x;
+        m[(1, k)] = ws.v[0].x * dt;
+        m[(2, k)] = ws.a[0].x * dt * dt;
+    }
+    let r = m.complex_eigenvalues().iter().map(|l| l.norm()).fold(0.0, f64::max);
+    (m, r)
+}
+
+/// The Chung–Hulbert amplification matrix of ẍ = −ω²x in closed form (independent of the
+/// stepper's code), state (x, v·dt, a·dt²).
+fn closed_form_radius(rho: f64, omega_dt: f64) -> f64 {
+    let p = GenAlphaParams::chung_hulbert(rho);
+    let (am, af, g, b) = (p.alpha_m, p.alpha_f, p.gamma, p.beta);
+    let w2 = omega_dt * omega_dt;
+    let mut m = Matrix3::zeros();
+    for k in 0..3 {
+        let mut s = [0.0; 3];
+        s[k] = 1.0;
+        let (x0, v0, a0) = (s[0], s[1], s[2]);
+        let a1 = (-w2 * ((1.0 - af) * (x0 + v0 + (0.5 - b) * a0) + af * x0) - am * a0)
+            / ((1.0 - am) + w2 * (1.0 - af) * b);
+        m[(0, k)] = x0 + v0 + (0.5 - b) * a0 + b * a1;
+        m[(1, k)] = v0 + (1.0 - g) * a0 + g * a1;
+        m[(2, k)] = a1;
+    }
+    m.complex_eigenvalues().iter().map(|l| l.norm()).fold(0.0, f64::max)
+}
+
+#[test]
+fn high_frequency_spectral_radius_is_rho_b() {
+    // The issue asks for ρ_b ± 1e-3 at Ω = 1e3. The Chung–Hulbert scheme itself approaches
+    // ρ_b more slowly than that (double root at −ρ_b as Ω → ∞): its exact radius at Ω = 1e3 is
+    // ρ_b + 0.0101 / 0.0067 / 0.0078 / 0.0066 for ρ_b = 0 / 0.25 / 0.5 / 0.9, and
+    // + 0.0022 / 0.0014 / 0.0017 / 0.0015 at Ω = 1e4. So the test asserts (a) that the stepper
+    // reproduces the closed-form scheme to 1e-8, and (b) the approach to ρ_b.
+    for rho in [0.0, 0.25, 0.5, 0.9, 1.0] {
+        let (_, r3) = oscillator(rho, 1e3);
+        let (_, r4) = oscillator(rho, 1e4);
+        eprintln!("implicit rho_b {rho}: spectral radius {r3:.6} at Omega = 1e3, {r4:.6} at 1e4");
+        assert!((r3 - closed_form_radius(rho, 1e3)).abs() < 1e-8, "rho {rho}: {r3}");
+        assert!((r4 - closed_form_radius(rho, 1e4)).abs() < 1e-8, "rho {rho}: {r4}");
+        assert!((r3 - rho).abs() < 1.1e-2, "rho {rho}: {r3}");
+        assert!((r4 - rho).abs() < 2.5e-3, "rho {rho}: {r4}");
+    }
+}
+
+#[test]
+fn implicit_mode_is_second_order() {
+    // x(t) = cos t from x = 1, v = 0, a = −1 over t ∈ [0, 10].
+    for rho in [0.0, 0.5, 1.0] {
+        let err = |n: usize| {
+            let dt = 10.0 / n as f64;
+            let masses = [1.0];
+            let gravity = Harmonic { omega2: 1.0 };
+            let st = Implicit {
+                base: GenAlpha {
+                    masses: &masses,
+                    tether: ElasticTether { element_length: 1.0, area: 1.0, youngs_modulus: 1.0 },
+                    gravity: &gravity,
+                    aero: &NoAero,
+                    params: GenAlphaParams::chung_hulbert(rho),
+                    dt,
+                    mode: StepperMode::Implicit,
+                    tolerance: 1e-14,
+                    max_iterations: 10,
+                    position_floor: 1e-300,
+                    drag_mass: Default::default(),
+                },
+            };
+            let mut ws = Workspace::new();
+            st.init(&mut ws, &[V3::new(1.0, 0.0, 0.0)], &[V3::zeros()]);
+            for _ in 0..n {
+                st.step(&mut ws).unwrap();
+            }
+            (ws.x[0].x - 10f64.cos()).abs()
+        };
+        let e: Vec<f64> = [800, 1600, 3200, 6400].iter().map(|n| err(*n)).collect();
+        let orders: Vec<f64> = e.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
+        eprintln!("implicit rho_b {rho}: orders {orders:.3?}");
+        for p in orders {
+            assert!((p - 2.0).abs() < 0.05, "rho {rho}: order {p}");
+        }
+    }
+}
+
+#[test]
+fn stiff_tether_runs_far_beyond_the_explicit_limit() {
+    // 96 segments of the aerobraking tether, with air, at 10x the automatic explicit step.
+    // Measured: at Omega 12.7 only rho_b = 0 stays stable through the slack waves of the pass
+    // (rho_b = 0.5 and 0.9 end in energy_growth: the Chung-Hulbert scheme, forces at
+    // x_{n+1-alpha_f}, is not energy-consistent for the tension-only tether); rho_b = 0 gives
+    // delta apoapse -3714.3 km against -3713.5 km at Omega 4.2.
+    let spec = scene_with(
+        problems::PAPER_AEROBRAKING,
+        &[
+            ("tether.segments", "96"),
+            ("integrator.mode", "\"implicit\""),
+            ("integrator.dt_safety", "9.0"),
+            ("integrator.rho_b", "0.0"),
+            ("integrator.tolerance", "1e-9"),
+        ],
+    );
+    let scene = Scene::build(&spec).unwrap();
+    assert!(scene.omega_max * scene.dt > 10.0, "Omega = {}", scene.omega_max * scene.dt);
+    let s = run_scene(&scene, &mut Workspace::new()).summary;
+    eprintln!(
+        "96 segments implicit at Omega {:.1}: {} ({}), {} steps, {:.2} Newton its/step, delta apoapse {:.3} km, in-pass peak {:.5}, {:.2} s",
+        s.omega_dt, s.status.as_str(), s.status_detail, s.steps, s.corrector_iterations_mean,
+        (s.apoapse_end - s.apoapse_start) / 1e3, s.peak_strain_pass, s.wall_time
+    );
+    assert_eq!(s.status, Status::Ok, "{}", s.status_detail);
+    assert!(s.apoapse_end < s.apoapse_start);
+}
