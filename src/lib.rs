@@ -26,6 +26,7 @@ pub mod problems;
 pub mod report;
 pub mod run;
 pub mod scene;
+pub mod sizing;
 pub mod stepper;
 pub mod table;
 

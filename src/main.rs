@@ -82,6 +82,22 @@ enum Command {
     /// Work-precision report of one scene: every stepper mode, RK4 and DOP853 against a tight
     /// reference; writes DIR/precision.parquet, DIR/reference.json and (via analysis/) the plot.
     Precision(aerotether::report::cli::PrecisionArgs),
+    /// Tether-mass sizing: per outer grid point, bisect on the tether diameter for the smallest
+    /// one whose peak stress stays below the strength / safety factor; writes
+    /// DIR/sizing.parquet and DIR/sizing.json. Exit 0 done, 1 I/O error, 2 invalid input.
+    Size {
+        /// Sizing file (TOML): a campaign spec (outer grid) plus a [sizing] table.
+        spec: PathBuf,
+        /// Output directory [default: out/NAME].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads [default: available cores].
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress and no summary (errors only).
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Write a Slurm job-array script (one task per shard) and optionally submit it.
     Slurm {
         /// Campaign file (TOML).
@@ -202,6 +218,19 @@ fn dispatch(cmd: Command) -> Result<ExitCode, CliError> {
             Ok(()) => Ok(ExitCode::SUCCESS),
             Err(e) => Err(CliError::Exit(e.exit_code(), e.to_string())),
         },
+        Command::Size {
+            spec,
+            out,
+            threads,
+            quiet,
+        } => Ok(ExitCode::from(aerotether::sizing::cli(
+            &aerotether::sizing::SizeArgs {
+                spec,
+                out,
+                threads,
+                quiet,
+            },
+        )?)),
         Command::Slurm {
             spec,
             out,

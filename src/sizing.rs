@@ -1,0 +1,766 @@
+//! Tether-mass sizing (`aerotether size`): for every point of an outer grid, the smallest tether
+//! diameter whose peak stress stays below the material's strength divided by a safety factor,
+//! found by bisection on `tether.diameter_m`.
+//!
+//! The spec is a campaign spec (base scene, `[set]`, `[[axes]]` — the outer grid; no
+//! `[monte_carlo]`, no axis or override of `tether.diameter_m`) plus a `[sizing]` table:
+//!
+//! ```toml
+//! [sizing]
+//! diameter_min_m = 0.5e-3
+//! diameter_max_m = 6e-3
+//! tolerance_m = 0.02e-3   # bisection stops when the bracket is narrower
+//! safety_factor = 1.0     # limit = tensile_strength / safety_factor (default 1)
+//! criterion = "pass"      # "pass": E·peak_strain_pass (default); "run": E·peak_strain
+//! ```
+//!
+//! **Search.** Both ends are run first. The maximum failing → status `infeasible`; the minimum
+//! passing → `at_min_bound` (reported diameter = the minimum). Otherwise the bracket
+//! `[failing, passing]` is halved until narrower than `tolerance_m`; the row reports its passing
+//! upper end (`min_diameter_m`) and failing lower end (`failing_diameter_m`). A run whose status
+//! is not `ok`, or a scene that cannot be built, counts as failing and is named in
+//! `status_detail`.
+//!
+//! **Monotonicity.** Bisection assumes that the peak stress decreases with the diameter. For
+//! real scenes this holds only approximately (the tether's mass and drag change the dynamics;
+//! whole-run peaks after the pass are chaotic): the result is then *a* passing/failing pair
+//! `tolerance_m` apart, not necessarily the smallest passing diameter. The in-pass criterion is
+//! the better conditioned one.
+//!
+//! **Execution.** Grid points run in parallel on a rayon pool of `threads` workers, each owning
+//! one [`Workspace`]; a search is sequential. Rows are sorted by grid index, so the output is
+//! identical for any thread count. Output: `DIR/sizing.parquet` (unit metadata per column, spec
+//! hash and version in the key-value metadata) and `DIR/sizing.json`.
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::campaign::expand::grid_tree;
+use crate::campaign::meta::write_atomic;
+use crate::campaign::spec::spec_hash;
+use crate::campaign::{Campaign, CampaignError};
+use crate::error::SpecError;
+use crate::run::{Status, run_scene};
+use crate::scene::{Scene, SceneSpec, paths};
+use crate::stepper::genalpha::Workspace;
+use crate::table::{self, ColumnSpec, DType, Table, Value};
+
+/// Version of this binary, written to the outputs.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// The scene path bisected on.
+pub const DIAMETER_PATH: &str = "tether.diameter_m";
+
+/// Which peak stress is compared with the limit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Criterion {
+    /// E·peak strain during the atmospheric pass window.
+    Pass,
+    /// E·peak strain over the whole run.
+    Run,
+}
+
+impl Criterion {
+    /// The name as written.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Criterion::Pass => "pass",
+            Criterion::Run => "run",
+        }
+    }
+}
+
+/// The `[sizing]` table.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SizingParams {
+    /// Smallest diameter searched [m].
+    pub diameter_min_m: f64,
+    /// Largest diameter searched [m].
+    pub diameter_max_m: f64,
+    /// The bisection stops when the bracket is narrower [m].
+    pub tolerance_m: f64,
+    /// Stress limit = tensile strength / safety factor.
+    pub safety_factor: f64,
+    /// Which peak is compared.
+    pub criterion: Criterion,
+}
+
+/// A validated sizing spec.
+#[derive(Debug, Clone)]
+pub struct Sizing {
+    /// The outer grid (the spec without `[sizing]`, validated as a campaign).
+    pub campaign: Campaign,
+    /// The search parameters.
+    pub params: SizingParams,
+    /// The spec file exactly as given.
+    pub spec_text: String,
+    /// SHA-256 hex of the spec text followed by the base scene text.
+    pub spec_hash: String,
+}
+
+fn number(key: &str, v: &toml::Value) -> Result<f64, SpecError> {
+    match v {
+        toml::Value::Float(f) => Ok(*f),
+        toml::Value::Integer(i) => Ok(*i as f64),
+        other => Err(SpecError::new(
+            key,
+            crate::campaign::spec::show(other),
+            "a number",
+        )),
+    }
+}
+
+fn parse_params(t: &toml::Value) -> Result<SizingParams, SpecError> {
+    let table = t
+        .as_table()
+        .ok_or_else(|| SpecError::new("sizing", "(not a table)", "a [sizing] table"))?;
+    const KNOWN: &[&str] = &[
+        "diameter_min_m",
+        "diameter_max_m",
+        "tolerance_m",
+        "safety_factor",
+        "criterion",
+    ];
+    for (k, v) in table {
+        if !KNOWN.contains(&k.as_str()) {
+            return Err(SpecError::new(
+                format!("sizing.{k}"),
+                crate::campaign::spec::show(v),
+                format!("a known key: one of {}", KNOWN.join(", ")),
+            ));
+        }
+    }
+    let req = |k: &str| -> Result<f64, SpecError> {
+        let key = format!("sizing.{k}");
+        let v = table
+            .get(k)
+            .ok_or_else(|| SpecError::new(&key, "(missing)", "a value: this key is required"))?;
+        number(&key, v)
+    };
+    let positive = |k: &str, v: f64| -> Result<(), SpecError> {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(SpecError::new(
+                format!("sizing.{k}"),
+                v,
+                "a finite number > 0",
+            ))
+        }
+    };
+    let diameter_min_m = req("diameter_min_m")?;
+    positive("diameter_min_m", diameter_min_m)?;
+    let diameter_max_m = req("diameter_max_m")?;
+    positive("diameter_max_m", diameter_max_m)?;
+    if diameter_max_m <= diameter_min_m {
+        return Err(SpecError::new(
+            "sizing.diameter_max_m",
+            diameter_max_m,
+            format!("a diameter > sizing.diameter_min_m = {diameter_min_m}"),
+        ));
+    }
+    let tolerance_m = req("tolerance_m")?;
+    positive("tolerance_m", tolerance_m)?;
+    let safety_factor = match table.get("safety_factor") {
+        None => 1.0,
+        Some(v) => number("sizing.safety_factor", v)?,
+    };
+    positive("safety_factor", safety_factor)?;
+    let criterion = match table.get("criterion") {
+        None => Criterion::Pass,
+        Some(toml::Value::String(s)) if s == "pass" => Criterion::Pass,
+        Some(toml::Value::String(s)) if s == "run" => Criterion::Run,
+        Some(v) => {
+            return Err(SpecError::new(
+                "sizing.criterion",
+                crate::campaign::spec::show(v),
+                "\"pass\" (peak stress in the pass window) or \"run\" (whole run)",
+            ));
+        }
+    };
+    Ok(SizingParams {
+        diameter_min_m,
+        diameter_max_m,
+        tolerance_m,
+        safety_factor,
+        criterion,
+    })
+}
+
+impl Sizing {
+    /// Reads and validates a sizing spec file.
+    pub fn from_file(path: &Path) -> Result<Sizing, SpecError> {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            SpecError::io(format!("cannot read sizing file {}: {e}", path.display()))
+        })?;
+        Sizing::from_text(&text, Some(path))
+    }
+
+    /// Validates a sizing spec given as text; `path` names it in errors and anchors `base`.
+    pub fn from_text(text: &str, path: Option<&Path>) -> Result<Sizing, SpecError> {
+        let r = Self::resolve(text, path);
+        match path {
+            Some(p) => r.map_err(|e| if e.file.is_none() { e.in_file(p) } else { e }),
+            None => r,
+        }
+    }
+
+    fn resolve(text: &str, path: Option<&Path>) -> Result<Sizing, SpecError> {
+        let mut root: toml::Table =
+            toml::from_str(text).map_err(|e| SpecError::parse(e.to_string()))?;
+        let sizing = root.remove("sizing").ok_or_else(|| {
+            SpecError::new(
+                "sizing",
+                "(missing)",
+                "a [sizing] table with diameter_min_m, diameter_max_m, tolerance_m",
+            )
+        })?;
+        let params = parse_params(&sizing)?;
+        if let Some(v) = root.get("monte_carlo") {
+            return Err(SpecError::new(
+                "monte_carlo",
+                crate::campaign::spec::show(v),
+                "no [monte_carlo] section: a sizing spec has an outer grid only",
+            ));
+        }
+        if let Some(toml::Value::Array(axes)) = root.get("axes") {
+            for (i, a) in axes.iter().enumerate() {
+                if a.get("path").and_then(|p| p.as_str()) == Some(DIAMETER_PATH) {
+                    return Err(SpecError::new(
+                        format!("axes[{i}].path"),
+                        format!("{DIAMETER_PATH:?}"),
+                        "any scene path but tether.diameter_m (the searched variable)",
+                    ));
+                }
+            }
+        }
+        let rest = toml::to_string(&root).map_err(|e| SpecError::parse(e.to_string()))?;
+        let campaign = Campaign::from_text(&rest, path)?;
+        if campaign.fixed.iter().any(|(p, _)| p == DIAMETER_PATH) {
+            return Err(SpecError::new(
+                format!("set.\"{DIAMETER_PATH}\""),
+                "(set)",
+                "no override of tether.diameter_m (the searched variable)",
+            ));
+        }
+        // Both ends must give a valid base scene.
+        for (key, d) in [
+            ("sizing.diameter_min_m", params.diameter_min_m),
+            ("sizing.diameter_max_m", params.diameter_max_m),
+        ] {
+            let mut tree = campaign.base_tree.clone();
+            paths::set(&mut tree, DIAMETER_PATH, toml::Value::Float(d))?;
+            SceneSpec::from_toml_value(tree)
+                .and_then(|s| Scene::build(&s))
+                .map_err(|e| {
+                    SpecError::new(key, d, format!("a diameter the base scene accepts: {e}"))
+                })?;
+        }
+        let spec_hash = spec_hash(text, &campaign.base_text);
+        Ok(Sizing {
+            campaign,
+            params,
+            spec_text: text.to_string(),
+            spec_hash,
+        })
+    }
+
+    /// Paths of the outer axes (deduplicated, in file order).
+    pub fn outer_paths(&self) -> Vec<String> {
+        let mut v: Vec<String> = Vec::new();
+        for a in &self.campaign.axes {
+            if !v.contains(&a.path) {
+                v.push(a.path.clone());
+            }
+        }
+        v
+    }
+
+    /// The table's columns: grid_index, the outer parameters, then the results.
+    pub fn columns(&self) -> Vec<ColumnSpec> {
+        let mut cols = vec![ColumnSpec::new(
+            "grid_index",
+            DType::U64,
+            "1",
+            "outer grid point, row-major over the axes (first axis slowest)",
+        )];
+        for p in self.outer_paths() {
+            cols.push(paths::column_spec(&self.campaign.base_tree, &p));
+        }
+        cols.extend([
+            ColumnSpec::new(
+                "min_diameter_m",
+                DType::F64,
+                "m",
+                "smallest passing diameter found (upper end of the final bracket); NaN if infeasible",
+            ),
+            ColumnSpec::new(
+                "failing_diameter_m",
+                DType::F64,
+                "m",
+                "failing lower end of the final bracket; NaN at the min bound",
+            ),
+            ColumnSpec::new(
+                "tether_mass_kg",
+                DType::F64,
+                "kg",
+                "tether mass at min_diameter_m",
+            ),
+            ColumnSpec::new(
+                "peak_stress_pa",
+                DType::F64,
+                "Pa",
+                "peak stress (criterion) at min_diameter_m; at the max diameter if infeasible",
+            ),
+            ColumnSpec::new(
+                "stress_limit_pa",
+                DType::F64,
+                "Pa",
+                "tensile strength / safety factor",
+            ),
+            ColumnSpec::new("runs", DType::U64, "1", "runs the search took"),
+            ColumnSpec::new(
+                "status",
+                DType::Utf8,
+                "",
+                "ok | infeasible | at_min_bound | invalid | panic",
+            ),
+            ColumnSpec::new(
+                "status_detail",
+                DType::Utf8,
+                "",
+                "why (infeasible), and every failed run of the search",
+            ),
+        ]);
+        cols
+    }
+}
+
+/// One evaluated diameter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Evaluation {
+    /// Diameter [m].
+    pub diameter_m: f64,
+    /// Whether the run was ok and the peak stress below the limit.
+    pub passes: bool,
+    /// Peak stress by the criterion [Pa] (NaN when there is none).
+    pub peak_stress_pa: f64,
+    /// Stress limit [Pa] (NaN when the scene could not be built).
+    pub stress_limit_pa: f64,
+    /// Tether mass [kg].
+    pub tether_mass_kg: f64,
+    /// Why it failed other than by stress (run status, invalid scene, no pass), else empty.
+    pub problem: String,
+}
+
+/// The peak stress of a run by `criterion`: E·peak_strain_pass (NaN without a pass) or
+/// E·peak_strain.
+pub fn criterion_stress(
+    criterion: Criterion,
+    youngs_modulus: f64,
+    s: &crate::run::RunSummary,
+) -> f64 {
+    match criterion {
+        Criterion::Pass => youngs_modulus * s.peak_strain_pass.max(0.0),
+        Criterion::Run => youngs_modulus * s.peak_strain.max(0.0),
+    }
+}
+
+/// Builds and runs grid point `g` at diameter `d`.
+pub fn evaluate(s: &Sizing, g: u64, d: f64, ws: &mut Workspace) -> Evaluation {
+    let mut tree = grid_tree(&s.campaign, g);
+    let mut e = Evaluation {
+        diameter_m: d,
+        passes: false,
+        peak_stress_pa: f64::NAN,
+        stress_limit_pa: f64::NAN,
+        tether_mass_kg: f64::NAN,
+        problem: String::new(),
+    };
+    let scene = paths::set(&mut tree, DIAMETER_PATH, toml::Value::Float(d))
+        .and_then(|_| SceneSpec::from_toml_value(tree))
+        .and_then(|spec| Scene::build(&spec));
+    let mut scene = match scene {
+        Ok(sc) => sc,
+        Err(err) => {
+            e.problem = format!("invalid scene: {err}");
+            return e;
+        }
+    };
+    scene.timeseries_every = 0;
+    e.stress_limit_pa = scene.material.tensile_strength / s.params.safety_factor;
+    e.tether_mass_kg = scene.tether_mass;
+    let out = run_scene(&scene, ws);
+    let sum = &out.summary;
+    e.peak_stress_pa = criterion_stress(s.params.criterion, scene.tether.youngs_modulus, sum);
+    if sum.status != Status::Ok {
+        e.problem = if sum.status_detail.is_empty() {
+            sum.status.as_str().to_string()
+        } else {
+            format!("{} ({})", sum.status.as_str(), sum.status_detail)
+        };
+    } else if s.params.criterion == Criterion::Pass && sum.peak_strain_pass.is_nan() {
+        e.problem = "no atmospheric pass in the run".into();
+        e.peak_stress_pa = f64::NAN;
+    } else {
+        e.passes = e.peak_stress_pa < e.stress_limit_pa;
+    }
+    e
+}
+
+/// The result of one outer grid point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SizingRow {
+    /// Grid point.
+    pub grid_index: u64,
+    /// Outer parameter cells, in [`Sizing::outer_paths`] order.
+    pub cells: Vec<Value>,
+    /// Passing upper end of the final bracket [m].
+    pub min_diameter_m: f64,
+    /// Failing lower end [m].
+    pub failing_diameter_m: f64,
+    /// Tether mass at `min_diameter_m` [kg].
+    pub tether_mass_kg: f64,
+    /// Peak stress at `min_diameter_m` [Pa].
+    pub peak_stress_pa: f64,
+    /// Stress limit [Pa].
+    pub stress_limit_pa: f64,
+    /// Runs taken.
+    pub runs: u64,
+    /// `ok`, `infeasible`, `at_min_bound` (or `panic`).
+    pub status: String,
+    /// Details.
+    pub status_detail: String,
+}
+
+impl SizingRow {
+    /// The row's cells in [`Sizing::columns`] order.
+    pub fn values(&self) -> Vec<Value> {
+        let mut v = vec![Value::U64(self.grid_index)];
+        v.extend(self.cells.iter().cloned());
+        v.extend([
+            Value::F64(self.min_diameter_m),
+            Value::F64(self.failing_diameter_m),
+            Value::F64(self.tether_mass_kg),
+            Value::F64(self.peak_stress_pa),
+            Value::F64(self.stress_limit_pa),
+            Value::U64(self.runs),
+            Value::Str(self.status.clone()),
+            Value::Str(self.status_detail.clone()),
+        ]);
+        v
+    }
+}
+
+fn mm(d: f64) -> String {
+    format!("{:.6} mm", d * 1e3)
+}
+
+/// Runs the bisection of grid point `g` (sequentially, in `ws`).
+pub fn size_point(s: &Sizing, g: u64, ws: &mut Workspace) -> SizingRow {
+    let tree = grid_tree(&s.campaign, g);
+    let cells: Vec<Value> = s
+        .outer_paths()
+        .iter()
+        .map(|p| {
+            let dtype = paths::column_spec(&s.campaign.base_tree, p).dtype;
+            paths::cell(&tree, p, dtype)
+        })
+        .collect();
+    let p = s.params;
+    let mut runs = 0u64;
+    let mut problems: Vec<String> = Vec::new();
+    let mut eval = |d: f64, ws: &mut Workspace| {
+        runs += 1;
+        let e = evaluate(s, g, d, ws);
+        if !e.problem.is_empty() {
+            problems.push(format!("d = {}: {}", mm(d), e.problem));
+        }
+        e
+    };
+    let hi = eval(p.diameter_max_m, ws);
+    let lo = eval(p.diameter_min_m, ws);
+    let limit = if hi.stress_limit_pa.is_nan() {
+        lo.stress_limit_pa
+    } else {
+        hi.stress_limit_pa
+    };
+    let (status, lead, pass, fail) = if !hi.passes {
+        let why = if hi.problem.is_empty() {
+            format!(
+                "max diameter {} fails: peak stress {:.4e} Pa >= limit {:.4e} Pa",
+                mm(hi.diameter_m),
+                hi.peak_stress_pa,
+                hi.stress_limit_pa
+            )
+        } else {
+            format!("max diameter {} fails", mm(hi.diameter_m))
+        };
+        ("infeasible", why, None, Some(hi))
+    } else if lo.passes {
+        (
+            "at_min_bound",
+            format!("min diameter {} passes", mm(lo.diameter_m)),
+            Some(lo),
+            None,
+        )
+    } else {
+        let (mut pass, mut fail) = (hi, lo);
+        while pass.diameter_m - fail.diameter_m > p.tolerance_m {
+            let mid = 0.5 * (pass.diameter_m + fail.diameter_m);
+            let e = eval(mid, ws);
+            if e.passes {
+                pass = e;
+            } else {
+                fail = e;
+            }
+        }
+        ("ok", String::new(), Some(pass), Some(fail))
+    };
+    let mut detail = lead;
+    if !problems.is_empty() {
+        if !detail.is_empty() {
+            detail.push_str("; ");
+        }
+        detail.push_str("failed runs: ");
+        detail.push_str(&problems.join("; "));
+    }
+    let (min_d, mass, stress) = match (&pass, &fail) {
+        (Some(e), _) => (e.diameter_m, e.tether_mass_kg, e.peak_stress_pa),
+        (None, Some(f)) => (f64::NAN, f64::NAN, f.peak_stress_pa),
+        (None, None) => (f64::NAN, f64::NAN, f64::NAN),
+    };
+    SizingRow {
+        grid_index: g,
+        cells,
+        min_diameter_m: min_d,
+        failing_diameter_m: fail.as_ref().map_or(f64::NAN, |f| f.diameter_m),
+        tether_mass_kg: mass,
+        peak_stress_pa: stress,
+        stress_limit_pa: limit,
+        runs,
+        status: status.to_string(),
+        status_detail: detail,
+    }
+}
+
+fn panic_row(s: &Sizing, g: u64, message: String) -> SizingRow {
+    SizingRow {
+        grid_index: g,
+        cells: s
+            .outer_paths()
+            .iter()
+            .map(|p| {
+                let dtype = paths::column_spec(&s.campaign.base_tree, p).dtype;
+                paths::cell(&grid_tree(&s.campaign, g), p, dtype)
+            })
+            .collect(),
+        min_diameter_m: f64::NAN,
+        failing_diameter_m: f64::NAN,
+        tether_mass_kg: f64::NAN,
+        peak_stress_pa: f64::NAN,
+        stress_limit_pa: f64::NAN,
+        runs: 0,
+        status: "panic".into(),
+        status_detail: message,
+    }
+}
+
+/// Sizes every outer grid point on `threads` workers; rows sorted by grid index.
+pub fn run_sizing(
+    s: &Sizing,
+    threads: usize,
+    quiet: bool,
+) -> Result<Vec<SizingRow>, CampaignError> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .thread_name(|i| format!("aerotether-size-{i}"))
+        .build()
+        .map_err(|e| CampaignError::Io(format!("cannot start {threads} worker threads: {e}")))?;
+    let n = s.campaign.grid_points;
+    let done = AtomicU64::new(0);
+    let mut rows: Vec<SizingRow> = pool.install(|| {
+        (0..n)
+            .into_par_iter()
+            .map_init(Workspace::new, |ws, g| {
+                let row = match catch_unwind(AssertUnwindSafe(|| size_point(s, g, ws))) {
+                    Ok(r) => r,
+                    Err(payload) => {
+                        *ws = Workspace::new();
+                        let msg = payload
+                            .downcast_ref::<&str>()
+                            .map(|m| m.to_string())
+                            .or_else(|| payload.downcast_ref::<String>().cloned())
+                            .unwrap_or_else(|| "(non-string panic payload)".into());
+                        panic_row(s, g, format!("search panicked: {msg}"))
+                    }
+                };
+                let k = done.fetch_add(1, Ordering::SeqCst) + 1;
+                if !quiet {
+                    eprintln!(
+                        "[{k}/{n}] grid point {g}: {} {} ({} runs)",
+                        row.status,
+                        if row.min_diameter_m.is_nan() {
+                            "-".to_string()
+                        } else {
+                            mm(row.min_diameter_m)
+                        },
+                        row.runs
+                    );
+                }
+                row
+            })
+            .collect()
+    });
+    rows.sort_by_key(|r| r.grid_index);
+    Ok(rows)
+}
+
+/// `DIR/sizing.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct SizingMeta {
+    /// Spec name.
+    pub name: String,
+    /// The spec file exactly as given.
+    pub spec_text: String,
+    /// SHA-256 hex of the spec text and the base scene text.
+    pub spec_hash: String,
+    /// Binary version.
+    pub aerotether_version: String,
+    /// Outer grid points (= rows).
+    pub grid_points: u64,
+    /// Outer parameter columns.
+    pub outer: Vec<String>,
+    /// The search parameters.
+    pub sizing: SizingParams,
+    /// The base scene file's text.
+    pub base_scene_text: String,
+}
+
+/// Writes `DIR/sizing.parquet` and `DIR/sizing.json`.
+pub fn write_outputs(s: &Sizing, rows: &[SizingRow], dir: &Path) -> Result<(), CampaignError> {
+    let io = |what: &str, p: &Path, e: std::io::Error| {
+        CampaignError::Io(format!("cannot {what} {}: {e}", p.display()))
+    };
+    std::fs::create_dir_all(dir).map_err(|e| io("create", dir, e))?;
+    let mut t = Table::new(s.columns());
+    for r in rows {
+        t.push_row(r.values());
+    }
+    let meta = vec![
+        ("aerotether_version".to_string(), VERSION.to_string()),
+        ("spec_hash".to_string(), s.spec_hash.clone()),
+        ("criterion".to_string(), s.params.criterion.as_str().into()),
+    ];
+    let pq = dir.join("sizing.parquet");
+    table::write_parquet(&pq, &t, &meta).map_err(|e| io("write", &pq, e))?;
+    let m = SizingMeta {
+        name: s.campaign.name.clone(),
+        spec_text: s.spec_text.clone(),
+        spec_hash: s.spec_hash.clone(),
+        aerotether_version: VERSION.into(),
+        grid_points: s.campaign.grid_points,
+        outer: s
+            .outer_paths()
+            .iter()
+            .map(|p| paths::column_name(p))
+            .collect(),
+        sizing: s.params,
+        base_scene_text: s.campaign.base_text.clone(),
+    };
+    let json = serde_json::to_string_pretty(&m).map_err(|e| CampaignError::Io(e.to_string()))?;
+    let jp = dir.join("sizing.json");
+    write_atomic(&jp, json.as_bytes()).map_err(|e| io("write", &jp, e))?;
+    Ok(())
+}
+
+/// Arguments of `aerotether size`.
+#[derive(Debug, Clone, Default)]
+pub struct SizeArgs {
+    /// Sizing spec file.
+    pub spec: PathBuf,
+    /// Output directory (default `out/NAME`).
+    pub out: Option<PathBuf>,
+    /// Worker threads (default: available cores).
+    pub threads: Option<usize>,
+    /// Errors only.
+    pub quiet: bool,
+}
+
+/// `aerotether size SPEC [--out DIR] [--threads N] [--quiet]`: exit 0 done (infeasible points
+/// are rows), 1 I/O error, 2 invalid input.
+pub fn cli(a: &SizeArgs) -> Result<u8, CampaignError> {
+    let s = Sizing::from_file(&a.spec)?;
+    let threads = match a.threads {
+        Some(0) => return Err(SpecError::new("--threads", 0, "an integer >= 1").into()),
+        Some(n) => n,
+        None => crate::campaign::exec::thread_count(0),
+    };
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(&s.campaign.name));
+    if !a.quiet {
+        eprintln!(
+            "size {}: {} outer points, diameter {} .. {} (tolerance {}), criterion {}, safety {}, {threads} threads, into {}",
+            s.campaign.name,
+            s.campaign.grid_points,
+            mm(s.params.diameter_min_m),
+            mm(s.params.diameter_max_m),
+            mm(s.params.tolerance_m),
+            s.params.criterion.as_str(),
+            s.params.safety_factor,
+            out.display()
+        );
+    }
+    let start = std::time::Instant::now();
+    let rows = run_sizing(&s, threads, a.quiet)?;
+    write_outputs(&s, &rows, &out)?;
+    if !a.quiet {
+        let runs: u64 = rows.iter().map(|r| r.runs).sum();
+        println!(
+            "{}: {} points, {runs} runs in {:.2} s; wrote {}",
+            s.campaign.name,
+            rows.len(),
+            start.elapsed().as_secs_f64(),
+            out.join("sizing.parquet").display()
+        );
+        for r in &rows {
+            let params: Vec<String> = s
+                .outer_paths()
+                .iter()
+                .zip(&r.cells)
+                .map(|(p, c)| format!("{}={}", paths::column_name(p), show_cell(c)))
+                .collect();
+            println!(
+                "  {:<55} {:<13} d_min {:>10} mass {:>9.3} kg stress {:.4e} Pa runs {}",
+                params.join(" "),
+                r.status,
+                if r.min_diameter_m.is_nan() {
+                    "-".into()
+                } else {
+                    mm(r.min_diameter_m)
+                },
+                r.tether_mass_kg,
+                r.peak_stress_pa,
+                r.runs
+            );
+        }
+    }
+    Ok(0)
+}
+
+fn show_cell(v: &Value) -> String {
+    match v {
+        Value::F64(f) => format!("{f}"),
+        Value::U64(u) => u.to_string(),
+        Value::I64(i) => i.to_string(),
+        Value::Bool(b) => b.to_string(),
+        Value::Str(s) => s.clone(),
+    }
+}
