@@ -14,8 +14,8 @@ use crate::forces::drag::{Aero, Counters, NoAero};
 use crate::forces::gravity::Gravity;
 use crate::observe::{StrainObserver, TimeSeries};
 use crate::orbit::apsides;
-use crate::scene::{GravityChoice, Scene};
 use crate::scene::spec::StepperMode;
+use crate::scene::{GravityChoice, Scene};
 use crate::stepper::Stepper;
 use crate::stepper::genalpha::{GenAlpha, StepFailure, Workspace};
 use crate::stepper::implicit::Implicit;
@@ -213,7 +213,12 @@ pub fn run_with<G: Gravity, A: Aero>(
 }
 
 /// The observed step loop, generic over the stepper.
-fn drive<S: Stepper>(scene: &Scene, stepper: &S, aero_active: bool, ws: &mut Workspace) -> RunOutput {
+fn drive<S: Stepper>(
+    scene: &Scene,
+    stepper: &S,
+    aero_active: bool,
+    ws: &mut Workspace,
+) -> RunOutput {
     let wall = Instant::now();
     stepper.init(ws, &scene.x0, &scene.v0);
     let n = scene.nodes();
@@ -324,7 +329,9 @@ fn drive<S: Stepper>(scene: &Scene, stepper: &S, aero_active: bool, ws: &mut Wor
             break;
         }
 
-        if observe_energy && (ws.step % scene.energy_every as u64 == 0 || ws.step == scene.steps) {
+        if observe_energy
+            && (ws.step.is_multiple_of(scene.energy_every as u64) || ws.step == scene.steps)
+        {
             let e = stepper.energy(ws);
             let l = stepper.angular_momentum(ws);
             energy_drift =
@@ -356,10 +363,10 @@ fn drive<S: Stepper>(scene: &Scene, stepper: &S, aero_active: bool, ws: &mut Wor
                 break;
             }
         }
-        if let Some(s) = series.as_mut() {
-            if ws.step % scene.timeseries_every as u64 == 0 || ws.step == scene.steps {
-                s.push(ws.step, t, &ws.strain, &ws.x, &ws.v);
-            }
+        if let Some(s) = series.as_mut()
+            && (ws.step.is_multiple_of(scene.timeseries_every as u64) || ws.step == scene.steps)
+        {
+            s.push(ws.step, t, &ws.strain, &ws.x, &ws.v);
         }
     }
 

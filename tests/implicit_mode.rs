@@ -8,10 +8,10 @@ use aerotether::forces::elastic::ElasticTether;
 use aerotether::problems::{self, Harmonic, scene_with};
 use aerotether::run::{Status, run_scene};
 use aerotether::scene::Scene;
+use aerotether::scene::spec::StepperMode;
 use aerotether::stepper::genalpha::{GenAlpha, Workspace};
 use aerotether::stepper::implicit::Implicit;
 use aerotether::stepper::params::GenAlphaParams;
-use aerotether::scene::spec::StepperMode;
 use nalgebra::Matrix3;
 
 fn oscillator(rho_b: f64, dt: f64) -> (Matrix3<f64>, f64) {
@@ -19,7 +19,11 @@ fn oscillator(rho_b: f64, dt: f64) -> (Matrix3<f64>, f64) {
     let gravity = Harmonic { omega2: 1.0 };
     let base = GenAlpha {
         masses: &masses,
-        tether: ElasticTether { element_length: 1.0, area: 1.0, youngs_modulus: 1.0 },
+        tether: ElasticTether {
+            element_length: 1.0,
+            area: 1.0,
+            youngs_modulus: 1.0,
+        },
         gravity: &gravity,
         aero: &NoAero,
         params: GenAlphaParams::chung_hulbert(rho_b),
@@ -47,7 +51,11 @@ fn oscillator(rho_b: f64, dt: f64) -> (Matrix3<f64>, f64) {
         m[(1, k)] = ws.v[0].x * dt;
         m[(2, k)] = ws.a[0].x * dt * dt;
     }
-    let r = m.complex_eigenvalues().iter().map(|l| l.norm()).fold(0.0, f64::max);
+    let r = m
+        .complex_eigenvalues()
+        .iter()
+        .map(|l| l.norm())
+        .fold(0.0, f64::max);
     (m, r)
 }
 
@@ -68,7 +76,10 @@ fn closed_form_radius(rho: f64, omega_dt: f64) -> f64 {
         m[(1, k)] = v0 + (1.0 - g) * a0 + g * a1;
         m[(2, k)] = a1;
     }
-    m.complex_eigenvalues().iter().map(|l| l.norm()).fold(0.0, f64::max)
+    m.complex_eigenvalues()
+        .iter()
+        .map(|l| l.norm())
+        .fold(0.0, f64::max)
 }
 
 #[test]
@@ -82,8 +93,14 @@ fn high_frequency_spectral_radius_is_rho_b() {
         let (_, r3) = oscillator(rho, 1e3);
         let (_, r4) = oscillator(rho, 1e4);
         eprintln!("implicit rho_b {rho}: spectral radius {r3:.6} at Omega = 1e3, {r4:.6} at 1e4");
-        assert!((r3 - closed_form_radius(rho, 1e3)).abs() < 1e-8, "rho {rho}: {r3}");
-        assert!((r4 - closed_form_radius(rho, 1e4)).abs() < 1e-8, "rho {rho}: {r4}");
+        assert!(
+            (r3 - closed_form_radius(rho, 1e3)).abs() < 1e-8,
+            "rho {rho}: {r3}"
+        );
+        assert!(
+            (r4 - closed_form_radius(rho, 1e4)).abs() < 1e-8,
+            "rho {rho}: {r4}"
+        );
         assert!((r3 - rho).abs() < 1.1e-2, "rho {rho}: {r3}");
         assert!((r4 - rho).abs() < 2.5e-3, "rho {rho}: {r4}");
     }
@@ -100,7 +117,11 @@ fn implicit_mode_is_second_order() {
             let st = Implicit {
                 base: GenAlpha {
                     masses: &masses,
-                    tether: ElasticTether { element_length: 1.0, area: 1.0, youngs_modulus: 1.0 },
+                    tether: ElasticTether {
+                        element_length: 1.0,
+                        area: 1.0,
+                        youngs_modulus: 1.0,
+                    },
                     gravity: &gravity,
                     aero: &NoAero,
                     params: GenAlphaParams::chung_hulbert(rho),
@@ -146,12 +167,22 @@ fn stiff_tether_runs_far_beyond_the_explicit_limit() {
         ],
     );
     let scene = Scene::build(&spec).unwrap();
-    assert!(scene.omega_max * scene.dt > 10.0, "Omega = {}", scene.omega_max * scene.dt);
+    assert!(
+        scene.omega_max * scene.dt > 10.0,
+        "Omega = {}",
+        scene.omega_max * scene.dt
+    );
     let s = run_scene(&scene, &mut Workspace::new()).summary;
     eprintln!(
         "96 segments implicit at Omega {:.1}: {} ({}), {} steps, {:.2} Newton its/step, delta apoapse {:.3} km, in-pass peak {:.5}, {:.2} s",
-        s.omega_dt, s.status.as_str(), s.status_detail, s.steps, s.corrector_iterations_mean,
-        (s.apoapse_end - s.apoapse_start) / 1e3, s.peak_strain_pass, s.wall_time
+        s.omega_dt,
+        s.status.as_str(),
+        s.status_detail,
+        s.steps,
+        s.corrector_iterations_mean,
+        (s.apoapse_end - s.apoapse_start) / 1e3,
+        s.peak_strain_pass,
+        s.wall_time
     );
     assert_eq!(s.status, Status::Ok, "{}", s.status_detail);
     assert!(s.apoapse_end < s.apoapse_start);

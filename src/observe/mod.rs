@@ -52,8 +52,8 @@ impl Peak {
     }
 
     fn offer(&mut self, value: f64, element: usize, time: f64) {
-        if !(value <= self.value) {
-            // also taken when self.value is NaN
+        // Also taken when no peak is recorded yet (NaN).
+        if self.value.is_nan() || value > self.value {
             *self = Peak {
                 value,
                 element: element as i64,

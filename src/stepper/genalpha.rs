@@ -208,6 +208,7 @@ impl<G: Gravity, A: Aero> GenAlpha<'_, G, A> {
     /// Conservative forces over the step: elastic (Eq. 10, NUMERICS §4) and gravity by the
     /// discrete gradient (NUMERICS §5), written to `out`.
     #[inline]
+    #[allow(clippy::too_many_arguments)] // disjoint borrows of the workspace's buffers
     fn conservative_forces(
         &self,
         ws_x: &[V3],
@@ -415,8 +416,8 @@ impl<G: Gravity, A: Aero> GenAlpha<'_, G, A> {
     /// With α_f = 1/2 and forces whose step work equals minus the change of their potential
     /// (the discrete gradient and the slack-safe element law), a converged step changes the
     /// physical energy by `ΔE = dt²(γ/2 − β)·F_mid·Δa`, which oscillates with |a|² along an
-    /// eccentric orbit: E alone is not monotone at ρ_b < 1. Writing `F_mid = M[(1 − α_m)a_{n+1}
-    /// + α_m a_n]` gives `ΔẼ = dt²(γ/2 − β)(1/2 − α_m)·Σ m_i|Δa_i|² ≤ 0` for ρ_b ≤ 1, with
+    /// eccentric orbit: E alone is not monotone at ρ_b < 1. Writing
+    /// `F_mid = M[(1 − α_m)a_{n+1} + α_m a_n]` gives `ΔẼ = dt²(γ/2 − β)(1/2 − α_m)·Σ m_i|Δa_i|² ≤ 0` for ρ_b ≤ 1, with
     /// equality at ρ_b = 1 (then β = γ/2 and Ẽ = E). This is the quantity that never increases.
     pub fn algorithmic_energy(&self, ws: &Workspace) -> f64 {
         let p = &self.params;

@@ -80,6 +80,7 @@ mod tests {
     use super::*;
 
     #[test]
+    #[allow(clippy::approx_constant)] // 1.4142 is NUMERICS' tabulated Ω_b(0), not √2 by intent
     fn reference_limits_of_numerics_table() {
         let table = [
             (0.0, 1.5492, 1.4142, 1.6330),
