@@ -1,1 +1,162 @@
-fn main() {}
+//! Steps per second of each stepper mode on the aerobraking tether, N = 6, 48, 384 segments,
+//! in the atmosphere (periapse start: every node below the 300 km limit) and in vacuum (the
+//! same scene with `atmosphere.model = "none"`), and the "a scene computes only what it
+//! includes" comparison: the same nodes stepped with `NoAero` and with an `AtmosphericDrag`
+//! whose atmosphere they never enter.
+//!
+//! Each iteration re-initialises the workspace (no allocation: it is already sized) and takes
+//! `STEPS` steps; the counter is steps, so divan's `item/s` is steps/s (table in
+//! `benches/README.md`).
+//!
+//! Run: `cargo bench --bench stepper` (a few minutes on 2 cores).
+
+use std::time::Duration;
+
+use aerotether::forces::atmosphere::Exponential;
+use aerotether::forces::drag::{Aero, AtmosphericDrag, NoAero};
+use aerotether::forces::gravity::Gravity;
+use aerotether::problems::{PAPER_AEROBRAKING, paper_benchmark, scene_with};
+use aerotether::run::stepper_for;
+use aerotether::scene::spec::StepperMode;
+use aerotether::scene::{GravityChoice, Scene};
+use aerotether::stepper::genalpha::Workspace;
+use divan::Bencher;
+use divan::counter::ItemsCount;
+
+/// A stepper mode and a segment count, shown as `mode/N` in divan's output.
+#[derive(Clone, Copy)]
+struct Case(StepperMode, usize);
+
+impl std::fmt::Display for Case {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.0.as_str(), self.1)
+    }
+}
+
+const CASES: &[Case] = &[
+    Case(StepperMode::OnePass, 6),
+    Case(StepperMode::OnePass, 48),
+    Case(StepperMode::OnePass, 384),
+    Case(StepperMode::Converged, 6),
+    Case(StepperMode::Converged, 48),
+    Case(StepperMode::Converged, 384),
+];
+/// Steps per timed iteration.
+const STEPS: u64 = 32;
+
+fn mode_of(name: &str) -> StepperMode {
+    match name {
+        "one-pass" => StepperMode::OnePass,
+        "converged" => StepperMode::Converged,
+        other => panic!("unknown mode {other}"),
+    }
+}
+
+/// The aerobraking tether at periapse, with or without its atmosphere.
+fn aerobraking(n: usize, air: bool) -> Scene {
+    let segments = n.to_string();
+    let mut over = vec![
+        ("tether.segments", segments.as_str()),
+        ("orbit.start", "\"periapse\""),
+    ];
+    if !air {
+        over.push(("atmosphere.model", "\"none\""));
+    }
+    Scene::build(&scene_with(PAPER_AEROBRAKING, &over)).expect("bench scene builds")
+}
+
+/// Times `STEPS` steps from the scene's initial state in `mode`.
+fn bench_steps<G: Gravity, A: Aero>(
+    bencher: Bencher,
+    scene: &Scene,
+    gravity: &G,
+    aero: &A,
+    mode: StepperMode,
+) {
+    let mut st = stepper_for(scene, gravity, aero);
+    st.mode = mode;
+    let mut ws = Workspace::new();
+    st.init(&mut ws, &scene.x0, &scene.v0);
+    for _ in 0..STEPS {
+        st.step(&mut ws).expect("bench scene steps");
+    }
+    bencher.counter(ItemsCount::new(STEPS)).bench_local(|| {
+        st.init(&mut ws, &scene.x0, &scene.v0);
+        let mut passes = 0;
+        for _ in 0..STEPS {
+            passes += st.step(divan::black_box(&mut ws)).expect("step").iterations;
+        }
+        passes
+    });
+}
+
+fn bench_scene(bencher: Bencher, scene: &Scene, mode: StepperMode) {
+    match (&scene.gravity, &scene.drag) {
+        (GravityChoice::J2(g), Some(d)) => bench_steps(bencher, scene, g, d, mode),
+        (GravityChoice::J2(g), None) => bench_steps(bencher, scene, g, &NoAero, mode),
+        (GravityChoice::PointMass(g), Some(d)) => bench_steps(bencher, scene, g, d, mode),
+        (GravityChoice::PointMass(g), None) => bench_steps(bencher, scene, g, &NoAero, mode),
+    }
+}
+
+/// Aerobraking tether in the atmosphere, every node inside at the start.
+#[divan::bench(args = CASES)]
+fn in_air(bencher: Bencher, case: Case) {
+    bench_scene(bencher, &aerobraking(case.1, true), case.0);
+}
+
+/// The same tether and start without atmosphere.
+#[divan::bench(args = CASES)]
+fn vacuum(bencher: Bencher, case: Case) {
+    bench_scene(bencher, &aerobraking(case.1, false), case.0);
+}
+
+/// An atmosphere the paper benchmark's nodes never enter (limit 50 km; they stay above
+/// 100 km): the drag model is compiled in and tested per node, but never evaluates a density.
+fn unreachable_air(scene: &Scene) -> AtmosphericDrag {
+    let atmosphere = Exponential::new(&scene.planet, 0.020, 0.0, 11_100.0, 50e3, 1.0);
+    AtmosphericDrag {
+        atmosphere,
+        planet: scene.planet,
+        rotating: true,
+        half_cds: vec![0.5; scene.nodes()],
+    }
+}
+
+/// "A scene computes only what it includes": the paper benchmark stepped without an
+/// aerodynamic model (`NoAero`) and with an atmosphere it never enters. 0 = NoAero,
+/// 1 = unreachable atmosphere; the ratio of the two is the cost of an omitted model.
+#[divan::bench(args = ["one-pass", "converged"], consts = [0, 1])]
+fn benchmark_scene_air<const WITH_AIR: usize>(bencher: Bencher, mode: &str) {
+    let scene = Scene::build(&paper_benchmark()).expect("benchmark scene");
+    let GravityChoice::PointMass(g) = scene.gravity else {
+        panic!("the benchmark uses point-mass gravity")
+    };
+    if WITH_AIR == 1 {
+        let air = unreachable_air(&scene);
+        bench_steps(bencher, &scene, &g, &air, mode_of(mode));
+    } else {
+        bench_steps(bencher, &scene, &g, &NoAero, mode_of(mode));
+    }
+}
+
+/// The same comparison on the 48-segment aerobraking tether at apoapse (its own 300 km
+/// atmosphere, never reached during the timed steps) against the same scene without air.
+#[divan::bench(args = ["one-pass", "converged"], consts = [0, 1])]
+fn apoapse_48_air<const WITH_AIR: usize>(bencher: Bencher, mode: &str) {
+    let mut over = vec![("tether.segments", "48")];
+    if WITH_AIR == 0 {
+        over.push(("atmosphere.model", "\"none\""));
+    }
+    let scene = Scene::build(&scene_with(PAPER_AEROBRAKING, &over)).expect("scene");
+    bench_scene(bencher, &scene, mode_of(mode));
+}
+
+fn main() {
+    divan::Divan::default()
+        .sample_count(100)
+        .min_time(Duration::from_millis(300))
+        .max_time(Duration::from_secs(3))
+        .config_with_args()
+        .main();
+}
