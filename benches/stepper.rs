@@ -19,7 +19,9 @@ use aerotether::problems::{PAPER_AEROBRAKING, paper_benchmark, scene_with};
 use aerotether::run::stepper_for;
 use aerotether::scene::spec::StepperMode;
 use aerotether::scene::{GravityChoice, Scene};
+use aerotether::stepper::Stepper;
 use aerotether::stepper::genalpha::Workspace;
+use aerotether::stepper::implicit::Implicit;
 use divan::Bencher;
 use divan::counter::ItemsCount;
 
@@ -40,6 +42,9 @@ const CASES: &[Case] = &[
     Case(StepperMode::Converged, 6),
     Case(StepperMode::Converged, 48),
     Case(StepperMode::Converged, 384),
+    Case(StepperMode::Implicit, 6),
+    Case(StepperMode::Implicit, 48),
+    Case(StepperMode::Implicit, 384),
 ];
 /// Steps per timed iteration.
 const STEPS: u64 = 32;
@@ -48,24 +53,37 @@ fn mode_of(name: &str) -> StepperMode {
     match name {
         "one-pass" => StepperMode::OnePass,
         "converged" => StepperMode::Converged,
+        "implicit" => StepperMode::Implicit,
         other => panic!("unknown mode {other}"),
     }
 }
 
-/// The aerobraking tether at periapse, with or without its atmosphere.
-fn aerobraking(n: usize, air: bool) -> Scene {
+/// The aerobraking tether at periapse, with or without its atmosphere, in `mode` (the scene
+/// builder picks the mode's parameters: Chung–Hulbert for the implicit mode), with the
+/// automatic step times `dt_factor`.
+fn aerobraking(n: usize, air: bool, mode: StepperMode, dt_factor: f64) -> Scene {
     let segments = n.to_string();
+    let mode = format!("\"{}\"", mode.as_str());
     let mut over = vec![
         ("tether.segments", segments.as_str()),
         ("orbit.start", "\"periapse\""),
+        ("integrator.mode", mode.as_str()),
     ];
     if !air {
         over.push(("atmosphere.model", "\"none\""));
     }
-    Scene::build(&scene_with(PAPER_AEROBRAKING, &over)).expect("bench scene builds")
+    let spec = scene_with(PAPER_AEROBRAKING, &over);
+    let mut scene = Scene::build(&spec).expect("bench scene builds");
+    if dt_factor != 1.0 {
+        let mut spec = spec;
+        spec.integrator.dt_s = Some(scene.dt * dt_factor);
+        scene = Scene::build(&spec).expect("bench scene builds");
+    }
+    scene
 }
 
-/// Times `STEPS` steps from the scene's initial state in `mode`.
+/// Times `STEPS` steps from the scene's initial state in `mode` (the implicit mode runs the
+/// Newton stepper on the scene's parameters, so its scene must be built in that mode).
 fn bench_steps<G: Gravity, A: Aero>(
     bencher: Bencher,
     scene: &Scene,
@@ -73,13 +91,23 @@ fn bench_steps<G: Gravity, A: Aero>(
     aero: &A,
     mode: StepperMode,
 ) {
-    let mut st = stepper_for(scene, gravity, aero);
-    st.mode = mode;
+    let mut base = stepper_for(scene, gravity, aero);
+    base.mode = mode;
+    if mode == StepperMode::Implicit {
+        assert_eq!(
+            scene.mode,
+            StepperMode::Implicit,
+            "scene built in implicit mode"
+        );
+        time_steps(bencher, scene, &Implicit { base });
+    } else {
+        time_steps(bencher, scene, &base);
+    }
+}
+
+fn time_steps<S: Stepper>(bencher: Bencher, scene: &Scene, st: &S) {
     let mut ws = Workspace::new();
     st.init(&mut ws, &scene.x0, &scene.v0);
-    for _ in 0..STEPS {
-        st.step(&mut ws).expect("bench scene steps");
-    }
     bencher.counter(ItemsCount::new(STEPS)).bench_local(|| {
         st.init(&mut ws, &scene.x0, &scene.v0);
         let mut passes = 0;
@@ -102,13 +130,21 @@ fn bench_scene(bencher: Bencher, scene: &Scene, mode: StepperMode) {
 /// Aerobraking tether in the atmosphere, every node inside at the start.
 #[divan::bench(args = CASES)]
 fn in_air(bencher: Bencher, case: Case) {
-    bench_scene(bencher, &aerobraking(case.1, true), case.0);
+    bench_scene(bencher, &aerobraking(case.1, true, case.0, 1.0), case.0);
 }
 
 /// The same tether and start without atmosphere.
 #[divan::bench(args = CASES)]
 fn vacuum(bencher: Bencher, case: Case) {
-    bench_scene(bencher, &aerobraking(case.1, false), case.0);
+    bench_scene(bencher, &aerobraking(case.1, false, case.0, 1.0), case.0);
+}
+
+/// The implicit mode at 10× the automatic (explicit-stability) step, in the atmosphere: what
+/// it is for. Steps/s here buy ten times the simulated time of the rows above.
+#[divan::bench(args = [6, 48, 384])]
+fn implicit_10x_dt_in_air(bencher: Bencher, n: usize) {
+    let scene = aerobraking(n, true, StepperMode::Implicit, 10.0);
+    bench_scene(bencher, &scene, StepperMode::Implicit);
 }
 
 /// An atmosphere the paper benchmark's nodes never enter (limit 50 km; they stay above
@@ -142,9 +178,10 @@ fn benchmark_scene_air<const WITH_AIR: usize>(bencher: Bencher, mode: &str) {
 
 /// The same comparison on the 48-segment aerobraking tether at apoapse (its own 300 km
 /// atmosphere, never reached during the timed steps) against the same scene without air.
-#[divan::bench(args = ["one-pass", "converged"], consts = [0, 1])]
+#[divan::bench(args = ["one-pass", "converged", "implicit"], consts = [0, 1])]
 fn apoapse_48_air<const WITH_AIR: usize>(bencher: Bencher, mode: &str) {
-    let mut over = vec![("tether.segments", "48")];
+    let mode_toml = format!("\"{mode}\"");
+    let mut over = vec![("tether.segments", "48"), ("integrator.mode", &mode_toml)];
     if WITH_AIR == 0 {
         over.push(("atmosphere.model", "\"none\""));
     }

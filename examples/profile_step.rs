@@ -1,5 +1,5 @@
 //! Steps the aerobraking tether from periapse (every node in the atmosphere) for profiling:
-//! `profile_step [one-pass|converged] [segments] [steps] [air|vacuum] [repetitions]`, e.g. under
+//! `profile_step [one-pass|converged|implicit] [segments] [steps] [air|vacuum] [repetitions]`, e.g. under
 //! `valgrind --tool=callgrind target/release/examples/profile_step converged 48 200 air`.
 use aerotether::forces::drag::{Aero, NoAero};
 use aerotether::forces::gravity::Gravity;
@@ -7,13 +7,23 @@ use aerotether::problems::{PAPER_AEROBRAKING, scene_with};
 use aerotether::run::stepper_for;
 use aerotether::scene::spec::StepperMode;
 use aerotether::scene::{GravityChoice, Scene};
+use aerotether::stepper::Stepper;
 use aerotether::stepper::genalpha::Workspace;
+use aerotether::stepper::implicit::Implicit;
 
 /// Runs `k` steps from the initial state `reps` times; returns (passes per step, the fastest
 /// repetition's time per step [s], total time [s]). The minimum over short repetitions is
 /// robust to other processes on a shared machine.
 fn steps<G: Gravity, A: Aero>(scene: &Scene, g: &G, a: &A, k: u64, reps: u32) -> (f64, f64, f64) {
-    let st = stepper_for(scene, g, a);
+    let base = stepper_for(scene, g, a);
+    if scene.mode == StepperMode::Implicit {
+        repeat(scene, &Implicit { base }, k, reps)
+    } else {
+        repeat(scene, &base, k, reps)
+    }
+}
+
+fn repeat<S: Stepper>(scene: &Scene, st: &S, k: u64, reps: u32) -> (f64, f64, f64) {
     let mut ws = Workspace::new();
     let mut best = f64::INFINITY;
     let mut iters = 0u64;
@@ -47,7 +57,7 @@ fn main() {
         over.push(("atmosphere.model", "\"none\""));
     }
     let scene = Scene::build(&scene_with(PAPER_AEROBRAKING, &over)).expect("scene");
-    assert_eq!(scene.mode == StepperMode::OnePass, mode == "one-pass");
+    assert_eq!(scene.mode.as_str(), mode);
     let GravityChoice::J2(g) = scene.gravity else {
         panic!("J2 scene")
     };
