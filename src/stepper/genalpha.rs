@@ -144,6 +144,78 @@ pub enum StepFailure {
     },
 }
 
+/// Constants of one step's corrector update.
+#[derive(Clone, Copy)]
+struct Update {
+    dt: f64,
+    am: f64,
+    one_am: f64,
+    /// `dt²(1/2 − β)`, `dt²β`, `dt(1 − γ)`, `dt·γ`.
+    c1: f64,
+    c2: f64,
+    c3: f64,
+    c4: f64,
+    /// Drag damping factor `c_v` (NUMERICS §3).
+    cv: f64,
+    drag_mass: DragMass,
+}
+
+/// One corrector update on every node (residual form, NUMERICS §2–3): new accelerations,
+/// increments and velocities from the forces in `ws.f`; returns `(‖ΔΔx‖², ‖Δx‖²)`.
+/// `DRAG` selects the loop that reads the drag damping blocks, so that a pass without drag in
+/// play runs the plain loop. All slices are cut to the node count up front: the loop has no
+/// bounds checks, and each division is one scalar reciprocal per node.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn correct<const DRAG: bool>(
+    u: &Update,
+    masses: &[f64],
+    v: &[V3],
+    a: &[V3],
+    f: &[V3],
+    drag: &[DragSample],
+    a1: &mut [V3],
+    dx: &mut [V3],
+    v1: &mut [V3],
+) -> (f64, f64) {
+    // Distinct slice arguments: the compiler knows the stores to a1, dx, v1 alias nothing read.
+    let n = masses.len();
+    let (v, a, f, drag) = (&v[..n], &a[..n], &f[..n], &drag[..n]);
+    let (a1, dx, v1) = (&mut a1[..n], &mut dx[..n], &mut v1[..n]);
+    let (dt, am, one_am) = (u.dt, u.am, u.one_am);
+    let mut diff2 = 0.0;
+    let mut norm2 = 0.0;
+    for i in 0..n {
+        let m = masses[i];
+        let r = f[i] - m * (one_am * a1[i] + am * a[i]);
+        let c = if DRAG { drag[i].damping } else { 0.0 };
+        let da = if DRAG && c > 0.0 {
+            match u.drag_mass {
+                DragMass::Block => {
+                    // [(1−α_m)(a I + b ê êᵀ)]⁻¹ r by Sherman–Morrison, a = m + c_v c,
+                    // b = c_v c: ((a + b) r − b (ê·r) ê) / ((1−α_m) a (a + b)).
+                    let b = u.cv * c;
+                    let aa = m + b;
+                    let e = &drag[i].direction;
+                    let w = 1.0 / (one_am * aa * (aa + b));
+                    ((aa + b) * w) * r - (b * w * e.dot(&r)) * e
+                }
+                DragMass::Scalar => r * (1.0 / (one_am * (m + 2.0 * u.cv * c))),
+                DragMass::Uncorrected => r * (1.0 / (one_am * m)),
+            }
+        } else {
+            r * (1.0 / (one_am * m))
+        };
+        a1[i] += da;
+        let dx_new = dt * v[i] + u.c1 * a[i] + u.c2 * a1[i];
+        diff2 += (dx_new - dx[i]).norm_squared();
+        norm2 += dx_new.norm_squared();
+        dx[i] = dx_new;
+        v1[i] = v[i] + u.c3 * a[i] + u.c4 * a1[i];
+    }
+    (diff2, norm2)
+}
+
 /// The generalized-α stepper for one scene, generic over its gravity and aerodynamic models so
 /// that a model the scene leaves out is not in the compiled step at all.
 #[derive(Debug, Clone, Copy)]
@@ -272,16 +344,20 @@ impl<G: Gravity, A: Aero> GenAlpha<'_, G, A> {
         }
         let mut inside = 0;
         if A::ACTIVE {
-            for i in 0..n {
-                ws.xm[i] = ws.x[i] + 0.5 * ws.dx[i];
-                ws.vm[i] = 0.5 * (ws.v[i] + ws.v1[i]);
+            let (x, dx) = (&ws.x[..n], &ws.dx[..n]);
+            for ((xm, x), dx) in ws.xm[..n].iter_mut().zip(x).zip(dx) {
+                *xm = x + 0.5 * dx;
+            }
+            let (v, v1) = (&ws.v[..n], &ws.v1[..n]);
+            for ((vm, v), v1) in ws.vm[..n].iter_mut().zip(v).zip(v1) {
+                *vm = 0.5 * (v + v1);
             }
             inside = self
                 .aero
                 .evaluate(&ws.xm, &ws.vm, &mut ws.drag, &mut ws.counters);
             if inside > 0 {
-                for i in 0..n {
-                    ws.f[i] += ws.drag[i].force;
+                for (f, d) in ws.f[..n].iter_mut().zip(&ws.drag[..n]) {
+                    *f += d.force;
                 }
             }
         }
@@ -294,12 +370,17 @@ impl<G: Gravity, A: Aero> GenAlpha<'_, G, A> {
         let p = &self.params;
         let dt = self.dt;
         let am = p.alpha_m;
-        let one_am = 1.0 - am;
-        let c1 = dt * dt * (0.5 - p.beta);
-        let c2 = dt * dt * p.beta;
-        let c3 = dt * (1.0 - p.gamma);
-        let c4 = dt * p.gamma;
-        let cv = p.damping_factor(dt);
+        let u = Update {
+            dt,
+            am,
+            one_am: 1.0 - am,
+            c1: dt * dt * (0.5 - p.beta),
+            c2: dt * dt * p.beta,
+            c3: dt * (1.0 - p.gamma),
+            c4: dt * p.gamma,
+            cv: p.damping_factor(dt),
+            drag_mass: self.drag_mass,
+        };
 
         // Start-of-step element vectors and strains; predictor.
         self.predict(ws);
@@ -323,39 +404,13 @@ impl<G: Gravity, A: Aero> GenAlpha<'_, G, A> {
             iterations += 1;
             inside = self.pass_forces(ws, one_pass);
 
-            let mut diff2 = 0.0;
-            let mut norm2 = 0.0;
-            for i in 0..n {
-                let m = self.masses[i];
-                let r = ws.f[i] - m * (one_am * ws.a1[i] + am * ws.a[i]);
-                let c = if A::ACTIVE && inside > 0 {
-                    ws.drag[i].damping
-                } else {
-                    0.0
-                };
-                let da = if c > 0.0 {
-                    match self.drag_mass {
-                        DragMass::Block => {
-                            // [(1−α_m)(a I + b ê êᵀ)]⁻¹ r by Sherman–Morrison,
-                            // a = m + c_v c, b = c_v c.
-                            let b = cv * c;
-                            let aa = m + b;
-                            let e = &ws.drag[i].direction;
-                            (r - (b / (aa + b)) * e.dot(&r) * e) / (one_am * aa)
-                        }
-                        DragMass::Scalar => r / (one_am * (m + 2.0 * cv * c)),
-                        DragMass::Uncorrected => r / (one_am * m),
-                    }
-                } else {
-                    r / (one_am * m)
-                };
-                ws.a1[i] += da;
-                let dx_new = dt * ws.v[i] + c1 * ws.a[i] + c2 * ws.a1[i];
-                diff2 += (dx_new - ws.dx[i]).norm_squared();
-                norm2 += dx_new.norm_squared();
-                ws.dx[i] = dx_new;
-                ws.v1[i] = ws.v[i] + c3 * ws.a[i] + c4 * ws.a1[i];
-            }
+            let (m, v, a, f, dr) = (self.masses, &ws.v, &ws.a, &ws.f, &ws.drag);
+            let (a1, dx, v1) = (&mut ws.a1, &mut ws.dx, &mut ws.v1);
+            let (diff2, norm2) = if A::ACTIVE && inside > 0 {
+                correct::<true>(&u, m, v, a, f, dr, a1, dx, v1)
+            } else {
+                correct::<false>(&u, m, v, a, f, dr, a1, dx, v1)
+            };
             if !(diff2.is_finite() && norm2.is_finite()) {
                 return Err(StepFailure::NonFinite);
             }
