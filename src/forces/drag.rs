@@ -8,9 +8,9 @@
 //! the stepper uses it in the per-node iteration mass `M_corr,i = m_i I + c_v C` (NUMERICS §3).
 
 use super::atmosphere::Exponential;
-use nalgebra::Matrix3;
 use crate::V3;
 use crate::planet::Planet;
+use nalgebra::Matrix3;
 
 /// Drag on one node at the mid-point state.
 #[derive(Debug, Clone, Copy, Default)]

@@ -135,7 +135,8 @@ impl<G: Gravity, A: Aero> Implicit<'_, G, A> {
             for i in 0..n {
                 let m = b.masses[i];
                 ws.f[i] = -m * b.gravity.gradient(&ws.xm[i]);
-                sc.diag[i] = one_am * m * Matrix3::identity() + (kx * m) * b.gravity.hessian(&ws.xm[i]);
+                sc.diag[i] =
+                    one_am * m * Matrix3::identity() + (kx * m) * b.gravity.hessian(&ws.xm[i]);
             }
             b.tether.add_static_forces(&ws.xm, &mut ws.f);
             ws.counters.elastic += 1;
@@ -155,7 +156,9 @@ impl<G: Gravity, A: Aero> Implicit<'_, G, A> {
                 sc.lower[e] = -kk;
             }
             if A::ACTIVE {
-                inside = b.aero.evaluate(&ws.xm, &ws.vm, &mut ws.drag, &mut ws.counters);
+                inside = b
+                    .aero
+                    .evaluate(&ws.xm, &ws.vm, &mut ws.drag, &mut ws.counters);
                 if inside > 0 {
                     for i in 0..n {
                         let s = &ws.drag[i];
@@ -190,7 +193,9 @@ impl<G: Gravity, A: Aero> Implicit<'_, G, A> {
                 break;
             }
             if iterations >= b.max_iterations {
-                return Err(StepFailure::NotConverged { residual: change / scale });
+                return Err(StepFailure::NotConverged {
+                    residual: change / scale,
+                });
             }
         }
 
