@@ -55,6 +55,14 @@ pub trait Aero: Sync {
     fn position_tangent(&self, _x: &V3, _sample: &DragSample) -> Matrix3<f64> {
         Matrix3::zeros()
     }
+
+    /// Whether any node at the mid-point positions `x + dx/2` may feel the model (a cheap
+    /// necessary condition). When false the stepper skips the pass's evaluation: a model that
+    /// is in the scene but out of reach costs one radius test per node and pass.
+    #[inline]
+    fn may_act(&self, _x: &[V3], _dx: &[V3]) -> bool {
+        true
+    }
 }
 
 /// No atmosphere: no density, no drag, nothing evaluated.
@@ -84,6 +92,14 @@ pub struct AtmosphericDrag {
 
 impl Aero for AtmosphericDrag {
     const ACTIVE: bool = true;
+
+    #[inline]
+    fn may_act(&self, x: &[V3], dx: &[V3]) -> bool {
+        // The same mid-point arithmetic as the stepper's, so the test agrees with `evaluate`'s.
+        x.iter()
+            .zip(dx)
+            .any(|(x, dx)| self.atmosphere.may_be_inside(&(x + 0.5 * dx)))
+    }
     fn evaluate(
         &self,
         xm: &[V3],

@@ -52,6 +52,8 @@ pub struct Workspace {
     pub(crate) xm: Vec<V3>,
     pub(crate) vm: Vec<V3>,
     pub(crate) drag: Vec<DragSample>,
+    /// Whether `drag` may hold a non-zero sample (cleared when a pass skips the model).
+    pub(crate) drag_live: bool,
     pub(crate) d0: Vec<V3>,
     pub(crate) eps1: Vec<f64>,
     /// Block-tridiagonal buffers of the implicit mode (empty otherwise).
@@ -262,6 +264,7 @@ impl<G: Gravity, A: Aero> GenAlpha<'_, G, A> {
         for i in 0..n {
             ws.f[i] -= self.masses[i] * self.gravity.gradient(&ws.x[i]);
         }
+        ws.drag_live = true;
         if A::ACTIVE {
             self.aero
                 .evaluate(&ws.x, &ws.v, &mut ws.drag, &mut ws.counters);
@@ -343,7 +346,14 @@ impl<G: Gravity, A: Aero> GenAlpha<'_, G, A> {
             );
         }
         let mut inside = 0;
-        if A::ACTIVE {
+        if A::ACTIVE && !self.aero.may_act(&ws.x[..n], &ws.dx[..n]) {
+            // Out of reach: no evaluation; the samples only need clearing once after a pass
+            // that had drag, so that they read zero force.
+            if ws.drag_live {
+                ws.drag.fill(DragSample::default());
+                ws.drag_live = false;
+            }
+        } else if A::ACTIVE {
             let (x, dx) = (&ws.x[..n], &ws.dx[..n]);
             for ((xm, x), dx) in ws.xm[..n].iter_mut().zip(x).zip(dx) {
                 *xm = x + 0.5 * dx;
@@ -355,6 +365,7 @@ impl<G: Gravity, A: Aero> GenAlpha<'_, G, A> {
             inside = self
                 .aero
                 .evaluate(&ws.xm, &ws.vm, &mut ws.drag, &mut ws.counters);
+            ws.drag_live = inside > 0;
             if inside > 0 {
                 for (f, d) in ws.f[..n].iter_mut().zip(&ws.drag[..n]) {
                     *f += d.force;
