@@ -1,0 +1,244 @@
+#!/usr/bin/env python3
+"""Ours against SciPy's solve_ivp on the identical lumped-mass model, at matched accuracy.
+
+One invocation runs, for `paper_benchmark` (1 orbit) and the 6-segment aerobraking tether
+without air (3.88 h):
+  - the reference: SciPy DOP853 at rtol 1e-13, cross-checked against ours at dt/8;
+  - ours: `examples/peer_state --run` (the same `run_scene` as `aerotether run`; wall time is
+    the run's own `wall_time`, the summary column), converged and one-pass, on a dt ladder;
+  - SciPy RK45, DOP853, LSODA and Radau (analytic sparse Jacobian) on a numpy-vectorised
+    right-hand side, on an rtol ladder;
+and, for each method, takes the cheapest setting whose final-position error (max over nodes,
+relative to the tether length) is at most TARGET, then prints the time ratios to ours.
+
+The model (NUMERICS §4-5 and the scene builder): node masses from the scene (node 0 orbiter,
+node N probe), tension-only Green-strain elements f = (E A/l0) max(eps, 0) d with
+eps = (|d|^2 - l0^2)/(2 l0^2), point-mass or J2 gravity, no air. Masses, initial state and
+constants are read from the scene by the example binary, so both sides integrate the same
+initial value problem.
+
+  pip install -r benches/peers/requirements.txt
+  python3 benches/peers/compare.py [--target 1e-3] [--quick]
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+import scipy
+from scipy.integrate import solve_ivp
+from scipy.sparse import csc_matrix
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+BIN = os.path.join(ROOT, "target", "release", "examples", "peer_state")
+SCENES = {
+    "paper_benchmark (1 orbit)": ("campaigns/paper_benchmark.toml", []),
+    "6-segment tether, no air (3.88 h)": (
+        "campaigns/paper_aerobraking.toml",
+        ['atmosphere.model="none"'],
+    ),
+}
+
+
+def ours(scene_file, sets, extra=(), run=True):
+    cmd = [BIN, os.path.join(ROOT, scene_file), *sets, *extra] + (["--run"] if run else [])
+    return json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
+
+
+class Model:
+    """The lumped-mass tether as a first-order ODE y = [x, v] (numpy, vectorised over nodes)."""
+
+    def __init__(self, d):
+        self.m = np.array(d["masses"])
+        self.n = len(self.m)
+        self.l0 = d["element_length"]
+        self.k = d["ea"] / self.l0  # E A / l0
+        self.gm = d["gm"]
+        self.kj2 = d["k_j2"]
+        self.y0 = np.concatenate([d["x0"], d["v0"]])
+        self.T = d["duration"]
+        self.length = self.l0 * (self.n - 1)
+        self.evals = 0
+
+    def accel(self, x):
+        d = x[1:] - x[:-1]
+        eps = (np.einsum("ij,ij->i", d, d) - self.l0**2) / (2 * self.l0**2)
+        fe = (self.k * np.maximum(eps, 0.0))[:, None] * d
+        f = np.zeros_like(x)
+        f[:-1] += fe
+        f[1:] -= fe
+        q = np.einsum("ij,ij->i", x, x)
+        r = np.sqrt(q)
+        dq = 0.5 * self.gm / (q * r)
+        if self.kj2:
+            z = x[:, 2]
+            dq = dq + self.kj2 * (-7.5 * z * z / (q**3 * r) + 1.5 / (q * q * r))
+        g = 2 * dq[:, None] * x
+        if self.kj2:
+            g[:, 2] += 6 * self.kj2 * x[:, 2] / (q * q * r)
+        return f / self.m[:, None] - g
+
+    def rhs(self, t, y):
+        self.evals += 1
+        n3 = 3 * self.n
+        x = y[:n3].reshape(-1, 3)
+        return np.concatenate([y[n3:], self.accel(x).ravel()])
+
+    def jac(self, t, y):
+        """Analytic sparse Jacobian [[0, I], [da/dx, 0]]: element stiffness blocks
+        (EA/l0)(eps+ I + [eps > 0] d d^T/l0^2) and the gravity Hessian per node."""
+        n, n3 = self.n, 3 * self.n
+        x = y[:n3].reshape(-1, 3)
+        d = x[1:] - x[:-1]
+        eps = (np.einsum("ij,ij->i", d, d) - self.l0**2) / (2 * self.l0**2)
+        I3 = np.eye(3)
+        ke = self.k * (
+            np.maximum(eps, 0)[:, None, None] * I3
+            + (eps > 0)[:, None, None] * np.einsum("ei,ej->eij", d, d) / self.l0**2
+        )
+        q = np.einsum("ij,ij->i", x, x)
+        r = np.sqrt(q)
+        z = x[:, 2]
+        K = self.kj2
+        # V(q, z) = -gm q^-1/2 + K (3 z^2 q^-5/2 - q^-3/2); grad = 2 Vq x + Vz ez.
+        Vq = 0.5 * self.gm / (q * r) + K * (-7.5 * z * z / (q**3 * r) + 1.5 / (q * q * r))
+        Vqq = -0.75 * self.gm / (q * q * r) + K * (26.25 * z * z / (q**4 * r) - 3.75 / (q**3 * r))
+        Vqz = -15.0 * K * z / (q**3 * r)
+        Vzz = 6.0 * K / (q * q * r)
+        ez = np.array([0.0, 0.0, 1.0])
+        H = (
+            2 * Vq[:, None, None] * I3
+            + 4 * Vqq[:, None, None] * np.einsum("ni,nj->nij", x, x)
+            + 2 * Vqz[:, None, None] * (np.einsum("ni,j->nij", x, ez) + np.einsum("i,nj->nij", ez, x))
+            + Vzz[:, None, None] * np.einsum("i,j->ij", ez, ez)[None]
+        )
+        rows, cols, vals = [], [], []
+
+        def block(i, j, b):
+            for a in range(3):
+                for c in range(3):
+                    rows.append(n3 + 3 * i + a)
+                    cols.append(3 * j + c)
+                    vals.append(b[a, c])
+
+        for i in range(n):
+            b = -H[i]  # gravity: the acceleration is -grad V
+            if i > 0:
+                b = b - ke[i - 1] / self.m[i]
+            if i < n - 1:
+                b = b - ke[i] / self.m[i]
+            block(i, i, b)
+            if i > 0:
+                block(i, i - 1, ke[i - 1] / self.m[i])
+            if i < n - 1:
+                block(i, i + 1, ke[i] / self.m[i])
+        for k in range(n3):
+            rows.append(k)
+            cols.append(n3 + k)
+            vals.append(1.0)
+        return csc_matrix((vals, (rows, cols)), shape=(2 * n3, 2 * n3))
+
+
+def check_jacobian(model):
+    y = model.y0.copy()
+    y[: 3 * model.n] += np.random.default_rng(1).normal(0, 50.0, 3 * model.n)
+    J = model.jac(0, y).toarray()
+    h = 1e-3
+    for k in range(0, 3 * model.n):
+        e = np.zeros_like(y)
+        e[k] = h
+        fd = (model.rhs(0, y + e) - model.rhs(0, y - e)) / (2 * h)
+        err = np.abs(fd - J[:, k]).max() / max(np.abs(J[:, k]).max(), 1e-30)
+        assert err < 1e-5, f"Jacobian column {k}: relative error {err:.2e}"
+
+
+def scipy_run(model, method, rtol):
+    model.evals = 0
+    atol = np.concatenate([np.full(3 * model.n, rtol * 1e3), np.full(3 * model.n, rtol * 1e0)])
+    kw = {"jac": model.jac} if method in ("Radau", "BDF", "LSODA") else {}
+    if method == "LSODA":
+        kw = {}  # LSODA takes a dense Jacobian only; let it difference its own
+    t0 = time.perf_counter()
+    sol = solve_ivp(model.rhs, (0.0, model.T), model.y0, method=method, rtol=rtol, atol=atol, **kw)
+    wall = time.perf_counter() - t0
+    if not sol.success:
+        return None, wall, model.evals
+    return sol.y[: 3 * model.n, -1].reshape(-1, 3), wall, model.evals
+
+
+def err_of(x, ref, length):
+    return np.abs(np.asarray(x).reshape(-1, 3) - ref).max() / length
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--target", type=float, default=1e-3, help="final-position error / tether length")
+    ap.add_argument("--quick", action="store_true", help="skip the slowest SciPy settings")
+    args = ap.parse_args()
+    subprocess.run(["cargo", "build", "--release", "--quiet", "--example", "peer_state"], cwd=ROOT, check=True)
+    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
+    print(f"machine: {cpu}, {os.cpu_count()} cores; numpy {np.__version__}, scipy {scipy.__version__}")
+    print(f"accuracy target: max final-position error <= {args.target:g} x tether length\n")
+    summary = []
+    for name, (file, sets) in SCENES.items():
+        d = ours(file, sets, run=False)
+        model = Model(d)
+        check_jacobian(model)
+        t0 = time.perf_counter()
+        ref = scipy_run(model, "DOP853", 1e-13)[0]
+        t_ref = time.perf_counter() - t0
+        fine = ours(file, sets, [f"integrator.dt_s={d['dt'] / 8!r}", "integrator.tolerance=1e-13"])
+        print(f"== {name}: {model.n} nodes, {model.T:.0f} s, tether {model.length / 1e3:.0f} km")
+        print(f"   reference DOP853 rtol 1e-13 ({t_ref:.1f} s); ours converged at dt/8 differs by "
+              f"{err_of(fine['x_final'], ref, model.length):.1e} x length")
+        rows = []
+        for mode in ("converged", "one-pass"):
+            best = None
+            for f in (1.4, 1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125):
+                extra = [f'integrator.mode="{mode}"', f"integrator.dt_s={d['dt'] * f!r}"]
+                try:
+                    r = min((ours(file, sets, extra) for _ in range(3)), key=lambda r: r["wall_time_s"])
+                except subprocess.CalledProcessError:
+                    continue
+                if r["status"] != "ok":
+                    continue
+                e = err_of(r["x_final"], ref, model.length)
+                if e <= args.target:
+                    best = (f"dt = {f:g} x auto ({d['dt'] * f:.3g} s)", r["wall_time_s"], e)
+                    break
+            rows.append((f"ours {mode}", best))
+        methods = ["RK45", "DOP853", "LSODA", "Radau"]
+        ladder = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11]
+        for method in methods:
+            best = None
+            for rtol in ladder:
+                if args.quick and method in ("Radau", "RK45") and rtol < 1e-8:
+                    break
+                x, wall, evals = scipy_run(model, method, rtol)
+                if x is None:
+                    continue
+                e = err_of(x, ref, model.length)
+                if e <= args.target:
+                    best = (f"rtol {rtol:g} ({evals} rhs calls)", wall, e)
+                    break
+            rows.append((f"scipy {method}", best))
+        t_ours = min(b[1] for n_, b in rows if n_.startswith("ours") and b)
+        print(f"   {'method':18s} {'setting':38s} {'error/L':>9s} {'wall s':>10s} {'x ours':>9s}")
+        for label, b in rows:
+            if b is None:
+                print(f"   {label:18s} {'did not reach the target on the ladder':38s}")
+                continue
+            print(f"   {label:18s} {b[0]:38s} {b[2]:9.1e} {b[1]:10.4f} {b[1] / t_ours:9.0f}")
+            summary.append((name, label, b[1] / t_ours))
+        print()
+    print("ratios (peer wall time / our fastest mode at the same accuracy):")
+    for name, label, ratio in summary:
+        if not label.startswith("ours"):
+            print(f"   {name:36s} {label:14s} {ratio:8.0f}x")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,56 @@
+//! The lumped-mass model of a scene and one run's final state, as JSON, for the peer
+//! comparison (`benches/peers/compare.py`):
+//!
+//! `peer_state SCENE.toml [path=value ...]` prints masses, initial state, element constants,
+//! gravity constants, step and duration; with `--run` it also runs the scene (the same
+//! `run_scene` as `aerotether run`) and adds the final positions and the run's wall time.
+use aerotether::problems::scene_with;
+use aerotether::run::run_scene;
+use aerotether::scene::{GravityChoice, Scene};
+use aerotether::stepper::genalpha::Workspace;
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let run = args.iter().any(|a| a == "--run");
+    let mut rest = args.iter().filter(|a| *a != "--run");
+    let file = rest
+        .next()
+        .expect("usage: peer_state SCENE.toml [path=value ...] [--run]");
+    let text = std::fs::read_to_string(file).expect("scene file");
+    let sets: Vec<(String, String)> = rest
+        .map(|a| {
+            let (k, v) = a.split_once('=').expect("path=value");
+            (k.to_string(), v.to_string())
+        })
+        .collect();
+    let over: Vec<(&str, &str)> = sets.iter().map(|(k, v)| (k.as_str(), v.as_str())).collect();
+    let scene = Scene::build(&scene_with(&text, &over)).expect("scene builds");
+    let (gm, k_j2) = match scene.gravity {
+        GravityChoice::PointMass(g) => (g.gm, 0.0),
+        GravityChoice::J2(g) => (g.gm, g.k),
+    };
+    let flat = |v: &[aerotether::V3]| v.iter().flat_map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>();
+    let mut out = serde_json::json!({
+        "masses": scene.masses,
+        "x0": flat(&scene.x0),
+        "v0": flat(&scene.v0),
+        "element_length": scene.tether.element_length,
+        "ea": scene.tether.youngs_modulus * scene.tether.area,
+        "gm": gm,
+        "k_j2": k_j2,
+        "has_air": scene.drag.is_some(),
+        "dt": scene.dt,
+        "steps": scene.steps,
+        "duration": scene.duration(),
+        "mode": scene.mode.as_str(),
+    });
+    if run {
+        let mut ws = Workspace::new();
+        let r = run_scene(&scene, &mut ws);
+        out["status"] = r.summary.status.as_str().into();
+        out["x_final"] = flat(&ws.x).into();
+        out["wall_time_s"] = r.summary.wall_time.into();
+        out["mean_passes"] = r.summary.corrector_iterations_mean.into();
+    }
+    println!("{out}");
+}
