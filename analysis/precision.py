@@ -17,11 +17,19 @@ Columns of precision.parquet:
 
 The relative error is used when it has any finite positive value for a
 quantity, else the absolute error (the axis label says which).
+
+When ``DIR/reference.json`` (written by ``aerotether precision``) is present, the
+plot also shades each quantity's *reference floor* (100 x the disagreement of the
+DOP853 reference with the Richardson cross-check; errors there are reported as
+the floor, an upper bound) and marks the *chaotic spread* of the quantity under
+1 um / 1 mm perturbations of the initial periapse, and ``precision.md`` gains a
+section with both.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import re
 import sys
@@ -46,6 +54,67 @@ def _minor_label(x: float, _pos=None) -> str:
 
 def read_precision(directory) -> pl.DataFrame:
     return pl.read_parquet(Path(directory) / "precision.parquet")
+
+
+def read_reference(directory) -> dict | None:
+    """``DIR/reference.json`` as a dict, or None when absent or unreadable."""
+    path = Path(directory) / "reference.json"
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+
+
+def reference_floor(reference: dict | None, quantity: str, kind: str) -> float:
+    """The claim floor of ``quantity`` (``kind`` rel/abs) from reference.json, NaN if none."""
+    if not reference:
+        return math.nan
+    a = (reference.get("agreement") or {}).get(quantity) or {}
+    v = a.get("floor_rel" if kind == "rel" else "floor_abs")
+    return float(v) if isinstance(v, (int, float)) else math.nan
+
+
+def chaotic_spreads(reference: dict | None, quantity: str, kind: str) -> dict[float, float]:
+    """``{perturbation magnitude [m]: spread}`` of ``quantity`` from reference.json."""
+    if not reference or not reference.get("chaos"):
+        return {}
+    q = (reference["chaos"].get("quantities") or {}).get(quantity) or {}
+    spreads = q.get("spread_rel" if kind == "rel" else "spread_abs") or {}
+    out = {}
+    for m, v in spreads.items():
+        if isinstance(v, (int, float)) and v > 0:
+            out[float(m)] = float(v)
+    return dict(sorted(out.items()))
+
+
+_FAMILY_COLORS = {
+    "one-pass": ("#08519c", "#3182bd", "#6baed6", "#9ecae1"),
+    "converged": ("#006d2c", "#31a354", "#74c476", "#a1d99b"),
+    "implicit": ("#54278f", "#756bb1", "#9e9ac8", "#bcbddc"),
+}
+_RHO_MARKERS = {"0": "o", "0.5": "s", "0.9": "D", "1": "^"}
+
+
+def method_style(methods: list[str]) -> dict[str, tuple]:
+    """``{method: (color, marker, linestyle)}``: generalized-alpha modes by colour family
+    (darker for smaller rho_b), rho_b by marker; rk4 red, dop853 black; others tab10."""
+    cmap = plt.get_cmap("tab10")
+    style, other = {}, 0
+    for m in methods:
+        g = re.match(r"^genalpha-(?P<mode>.+)-rho(?P<rho>[0-9.]+)$", m)
+        if g and g.group("mode") in _FAMILY_COLORS:
+            shades = _FAMILY_COLORS[g.group("mode")]
+            rhos = list(_RHO_MARKERS)
+            i = rhos.index(g.group("rho")) if g.group("rho") in rhos else len(shades) - 1
+            style[m] = (shades[min(i, len(shades) - 1)], _RHO_MARKERS.get(g.group("rho"), "v"), "-")
+        elif m == "rk4":
+            style[m] = ("#d62728", "P", "--")
+        elif m == "dop853":
+            style[m] = ("black", "*", "--")
+        else:
+            style[m] = (cmap(other % 10), "osD^vP*Xh<>"[other % 11], "-.")
+            other += 1
+    return style
 
 
 def _usable(df: pl.DataFrame, col: str) -> bool:
@@ -198,60 +267,134 @@ def write_fastest_markdown(table: pl.DataFrame, path, interpolate: bool = True) 
     return path
 
 
-def plot_work_precision(df: pl.DataFrame, path, levels=DEFAULT_LEVELS) -> Path:
-    """Error against CPU time (log-log), one line per method; columns of
-    subplots = error quantities, rows = scenes."""
+def plot_work_precision(df: pl.DataFrame, path, levels=DEFAULT_LEVELS, reference: dict | None = None) -> Path:
+    """Error against CPU time (log-log), one line per method. With several scenes:
+    rows = scenes, columns = error quantities; with one scene the quantities wrap
+    into rows of three. ``reference`` (reference.json) adds the claim floor
+    (grey band) and the chaotic spreads (orange lines)."""
     path = Path(path)
     scenes = sorted(df.get_column("scene").unique().to_list())
     quantities = error_quantities(df)
     if not quantities:
         raise ValueError("precision table has no usable err_<quantity>_rel/abs column")
     methods = sorted(df.get_column("method").unique().to_list())
-    cmap = plt.get_cmap("tab10")
-    markers = "osD^vP*Xh<>"
-    style = {m: (cmap(i % 10), markers[i % len(markers)]) for i, m in enumerate(methods)}
-    nrows, ncols = len(scenes), len(quantities)
+    style = method_style(methods)
+    if len(scenes) == 1:
+        ncols = min(3, len(quantities))
+        nrows = math.ceil(len(quantities) / ncols)
+        cells = [(scenes[0], q, divmod(k, ncols)) for k, q in enumerate(quantities)]
+    else:
+        nrows, ncols = len(scenes), len(quantities)
+        cells = [(sc, q, (r, c)) for r, sc in enumerate(scenes) for c, q in enumerate(quantities)]
     fig, axes = plt.subplots(
-        nrows, ncols, figsize=(4.8 * ncols, 3.9 * nrows + 0.6), squeeze=False, layout="constrained"
+        nrows, ncols, figsize=(5.0 * ncols, 4.0 * nrows + 1.2), squeeze=False, layout="constrained"
     )
-    for r, scene in enumerate(scenes):
+    used = set()
+    handles = {}
+    for scene, q, (r, c) in cells:
+        used.add((r, c))
+        ax = axes[r][c]
         sdf = df.filter(pl.col("scene") == scene)
-        for c, q in enumerate(quantities):
-            ax = axes[r][c]
-            col, ekind = error_column(df, q)
-            drawn = False
-            for m in methods:
-                lad = ladder(sdf, scene, m, col) if col in sdf.columns else sdf.clear()
-                lad = lad.filter((pl.col(col) > 0) & (pl.col("cpu_time_s") > 0)) if lad.height else lad
-                if lad.height == 0:
-                    continue
-                color, marker = style[m]
-                ax.loglog(lad.get_column("cpu_time_s").to_numpy(), lad.get_column(col).to_numpy(),
-                          marker=marker, color=color, label=m, linewidth=1.4, markersize=5)
-                drawn = True
-            for level in levels:
-                ax.axhline(level, color="0.6", linestyle=":", linewidth=0.8)
-            ax.set_xlabel("CPU time [s]")
-            word = "relative" if ekind == "rel" else "absolute"
-            ax.set_ylabel(f"{word} error in {q}")
-            ax.set_title(f"{scene}: {q}", fontsize="medium")
-            ax.grid(True, which="both", alpha=0.25)
-            ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _pos: f"{x:g}"))
-            ax.xaxis.set_minor_formatter(FuncFormatter(_minor_label))  # 2 and 5 only: no collisions
-            if drawn:
-                ax.legend(fontsize="x-small")
-            else:
-                ax.text(0.5, 0.5, "no data", transform=ax.transAxes, ha="center")
+        col, ekind = error_column(df, q)
+        drawn = False
+        for m in methods:
+            lad = ladder(sdf, scene, m, col) if col in sdf.columns else sdf.clear()
+            lad = lad.filter((pl.col(col) > 0) & (pl.col("cpu_time_s") > 0)) if lad.height else lad
+            if lad.height == 0:
+                continue
+            color, marker, ls = style[m]
+            (line,) = ax.loglog(lad.get_column("cpu_time_s").to_numpy(), lad.get_column(col).to_numpy(),
+                                marker=marker, color=color, linestyle=ls, label=m, linewidth=1.3,
+                                markersize=4.5)
+            handles.setdefault(m, line)
+            drawn = True
+        for level in levels:
+            ax.axhline(level, color="0.6", linestyle=":", linewidth=0.8)
+        if len(scenes) == 1:
+            for mag, spread in chaotic_spreads(reference, q, ekind).items():
+                ls = "-" if mag < 1e-4 else "--"
+                h = ax.axhline(spread, color="#ff7f0e", linestyle=ls, linewidth=1.1)
+                handles.setdefault(f"chaotic spread, periapse \u00b1{mag:g} m", h)
+        floor = reference_floor(reference, q, ekind) if len(scenes) == 1 else math.nan
+        if math.isfinite(floor) and floor > 0:
+            y0, y1 = ax.get_ylim()
+            lo = min(y0, 0.3 * floor)
+            ax.axhspan(lo * 1e-3, floor, color="0.85", zorder=0)
+            ax.axhline(floor, color="0.45", linewidth=0.9)
+            ax.set_ylim(lo, max(y1, 3.0 * floor))
+            handles.setdefault("below the reference floor (errors there reported at it)",
+                               plt.Rectangle((0, 0), 1, 1, color="0.85"))
+        if q.startswith("slack_events"):
+            ax.text(0.98, 0.02, "exact counts (error 0) not shown", transform=ax.transAxes,
+                    ha="right", va="bottom", fontsize="x-small", color="0.4")
+        ax.set_xlabel("CPU time [s]")
+        word = "relative" if ekind == "rel" else "absolute"
+        ax.set_ylabel(f"{word} error in {q}")
+        ax.set_title(f"{scene}: {q}", fontsize="medium")
+        ax.grid(True, which="both", alpha=0.25)
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _pos: f"{x:g}"))
+        ax.xaxis.set_minor_formatter(FuncFormatter(_minor_label))  # 2 and 5 only: no collisions
+        if not drawn:
+            ax.text(0.5, 0.5, "no data", transform=ax.transAxes, ha="center")
+    for r in range(nrows):
+        for c in range(ncols):
+            if (r, c) not in used:
+                axes[r][c].set_visible(False)
+    if handles:
+        fig.legend(list(handles.values()), list(handles.keys()), loc="outside lower center",
+                   ncol=min(6, len(handles)), fontsize="small")
     fig.suptitle("Work-precision (dotted: error levels " + ", ".join(f"{lv:g}" for lv in levels) + ")")
     save(fig, path)
     return path
 
 
+def reference_markdown(reference: dict | None) -> str:
+    """The reference agreement and chaotic-spread sections of precision.md."""
+    if not reference:
+        return ""
+    lines = ["## Reference", ""]
+    ref = reference.get("reference") or {}
+    rich = reference.get("richardson") or {}
+    lines.append(
+        f"DOP853 at rtol {ref.get('rtol', math.nan):g} (atol {ref.get('atol', math.nan):g}), "
+        f"cross-checked by Richardson extrapolation of `{rich.get('method', '?')}` "
+        f"at dt = {', '.join(f'{d:.4g}' for d in rich.get('dt_s') or [])} s. "
+        "Errors below the floor (100 x the disagreement) are reported as the floor."
+    )
+    lines += ["", "| quantity | disagreement (abs) | disagreement (rel) | floor (rel) | claimed |",
+              "|---|---|---|---|---|"]
+    for q, a in (reference.get("agreement") or {}).items():
+        def f(v):
+            return "—" if v is None else f"{v:.3g}"
+        lines.append(f"| {q} | {f(a.get('abs'))} {a.get('unit', '')} | {f(a.get('rel'))} | "
+                     f"{f(a.get('floor_rel'))} | {'yes' if a.get('claimed') else 'no'} |")
+    chaos = reference.get("chaos")
+    if chaos:
+        mags = sorted({float(m) for q in chaos["quantities"].values() for m in q.get("spread_rel", {})})
+        lines += ["", "## Chaotic spread", "",
+                  f"Relative spread of each quantity over `{chaos.get('method')}` runs (dt = "
+                  f"{chaos.get('dt_s', math.nan):.4g} s) with the initial periapse moved by the amounts below.",
+                  "", "| quantity | " + " | ".join(f"\u00b1{m:g} m" for m in mags) + " |",
+                  "|---|" + "---|" * len(mags)]
+        for q, d in chaos["quantities"].items():
+            cells = []
+            for m in mags:
+                v = next((v for k, v in d.get("spread_rel", {}).items() if float(k) == m), None)
+                cells.append("—" if v is None else f"{v:.3g}")
+            lines.append(f"| {q} | " + " | ".join(cells) + " |")
+    lines.append("")
+    return "\n".join(lines)
+
+
 def run(directory, levels=DEFAULT_LEVELS, interpolate: bool = True, quiet: bool = True) -> tuple[Path, Path]:
     directory = Path(directory)
     df = read_precision(directory)
-    png = plot_work_precision(df, directory / "precision.png", levels)
+    reference = read_reference(directory)
+    png = plot_work_precision(df, directory / "precision.png", levels, reference)
     md = write_fastest_markdown(fastest_methods(df, levels, interpolate), directory / "precision.md", interpolate)
+    extra = reference_markdown(reference)
+    if extra:
+        md.write_text(md.read_text(encoding="utf-8") + "\n" + extra, encoding="utf-8")
     if not quiet:
         print(png)
         print(md)

@@ -11,25 +11,33 @@
 //!   as [`crate::run`] does after every generalized-α step: same parabola-vertex peak, same slack
 //!   counting, same pass window ("any node below the atmosphere limit", checked at the step end
 //!   instead of the step mid-point).
-//! - [`dop853_observed`]: adaptive DOP853 ([`dop853_each`]) whose output grid is uniform with
-//!   spacing `h_s` (the report uses an eighth of the axial period `2π/ω_max`). The strains are
-//!   observed on that grid; the grid caps the DOP853 step at `h_s`, which is part of its cost.
-//!   Peaks are then refined: the `K` grid intervals with the highest parabola-vertex peaks (for
-//!   the in-pass and for the whole-run peak) are integrated again from their stored start state
-//!   with `2R` output points, and the peak is read off that fine grid.
+//! - [`dop853_observed`]: adaptive DOP853 ([`dop853_steps`]) on its own step sequence (no
+//!   output stops), in *element coordinates* `(x₀, d_k = x_{k+1} − x_k, v₀, ḋ_k)`: in absolute
+//!   coordinates its relative error control acts on positions of ~4000 km and leaves the
+//!   tether's stretch (metres on tens of km) to round-off-level luck — the in-pass peak strain
+//!   of the aerobraking scene then wandered by 5e-9 between runs at rtol 1e-13. The tolerances
+//!   are `atol = rtol` in SI units. After every accepted step the strains and strain rates
+//!   `ε̇ = d·ḋ/l₀²` are known at both ends of the step, and a cubic Hermite interpolant gives a
+//!   coarse peak estimate inside it; the steps whose estimate is within 0.5 % of the best are
+//!   kept with their start state, and afterwards integrated again with `R` output points
+//!   (best first, until the next cannot beat the refined best by more than twice the largest
+//!   coarse error seen, at least `candidates` and at most `max_candidates` of them, for the
+//!   in-pass and for the whole-run peak). The refinement is part of its cost. A run whose
+//!   projected CPU time exceeds its budget stops as `budget_exceeded`.
 //!
 //! # How sampling limits the strain measurements
 //!
 //! A peak located by the parabola through three samples `h` apart errs by `O((ωh)³)` of the
 //! oscillation amplitude, ω the frequency of the peaking motion. For the generalized-α and RK4
 //! runs `h = dt`, so this sampling error shrinks with the step like `dt³`: below the
-//! generalized-α's `dt²` truncation error, but *above* RK4's `dt⁴` one — RK4's in-pass peak
-//! strain converges at order 3 once the sampling error dominates. For DOP853 the refinement
-//! brings the sampling error to `O((ω h_s/R)³)`, about 1e-9 of the amplitude at
-//! `ω h_s = π/4, R = 256`; the peak can still be missed if more than `K` intervals have coarse
-//! peaks above the true maximum's coarse estimate (K = 8 by default). Slack events are counted
-//! on the samples: a slack episode shorter than the sample spacing can be missed (DOP853:
-//! `h_s`; the steppers: `dt`).
+//! generalized-α's `dt²` truncation error, but *above* RK4's `dt⁴` one — RK4's peak strain
+//! can converge at order 3 once the sampling error dominates (on the aerobraking scene's
+//! in-pass peak, a slow quasi-static maximum, it does not show above 1e-10). For DOP853 the
+//! Hermite estimate errs by `O((ωh)⁴)` with DOP853's own, much longer steps; the refinement
+//! brings that to `O((ωh/R)⁴)` (R = 256), but a peak is missed when the interval holding it
+//! had a coarse estimate more than 0.5 % below the best one. Slack events are counted on the
+//! samples (every step): a slack episode shorter than a step can be missed, by the fixed-step
+//! methods when it is shorter than `dt`, by DOP853 when shorter than its step.
 
 use std::time::Instant;
 
@@ -40,7 +48,7 @@ use crate::observe::StrainObserver;
 use crate::orbit::apsides;
 use crate::scene::Scene;
 use crate::stepper::ode::LumpedOde;
-use crate::stepper::reference::{OdeSystem, RefError, dop853_each};
+use crate::stepper::reference::{OdeSystem, RefError, dop853_each, dop853_steps};
 
 use super::precision::Observation;
 
@@ -115,13 +123,23 @@ impl CpuTimer {
 struct WorkOde<'s, G: Gravity, A: Aero> {
     inner: LumpedOde<'s, G, A>,
     n: usize,
+    /// Whether the state is in element coordinates (see [`to_relative`]).
+    relative: bool,
+    y: Vec<f64>,
+    dy: Vec<f64>,
 }
 
 impl<'s, G: Gravity, A: Aero> WorkOde<'s, G, A> {
-    fn new(scene: &'s Scene, gravity: &'s G, aero: &'s A) -> Self {
+    fn new(scene: &'s Scene, gravity: &'s G, aero: &'s A, relative: bool) -> Self {
         let inner = LumpedOde::new(&scene.masses, scene.tether, gravity, aero);
         let n = inner.dim();
-        WorkOde { inner, n }
+        WorkOde {
+            inner,
+            n,
+            relative,
+            y: vec![0.0; n + 1],
+            dy: vec![0.0; n + 1],
+        }
     }
 }
 
@@ -132,9 +150,50 @@ impl<G: Gravity, A: Aero> OdeSystem for WorkOde<'_, G, A> {
 
     fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) {
         let n = self.n;
-        self.inner.rhs(t, &y[..n], &mut dydt[..n]);
+        if self.relative {
+            to_absolute(y, &mut self.y);
+            self.inner.rhs(t, &self.y[..n], &mut self.dy[..n]);
+            // Positions' rates are the state's own velocity block; accelerations go to
+            // element coordinates like positions do.
+            let nodes = n / 6;
+            dydt[..3 * nodes].copy_from_slice(&y[3 * nodes..6 * nodes]);
+            let acc = &self.dy[3 * nodes..6 * nodes];
+            let out = &mut dydt[3 * nodes..6 * nodes];
+            out[..3].copy_from_slice(&acc[..3]);
+            for i in 3..3 * nodes {
+                out[i] = acc[i] - acc[i - 3];
+            }
+        } else {
+            self.inner.rhs(t, &y[..n], &mut dydt[..n]);
+        }
         dydt[n] = WORK_SCALE * self.inner.drag_power();
     }
+}
+
+/// Absolute packed state `(x, v, W)` → element coordinates `(x₀, d₀…, v₀, ḋ₀…, W)` with
+/// `d_k = x_{k+1} − x_k`: the tether's internal motion keeps its own digits (tens of km, not
+/// the ~4000 km of the orbit), so DOP853's error control resolves it.
+fn to_relative(y: &[f64], z: &mut [f64]) {
+    let nodes = (y.len() - 1) / 6;
+    for block in [0, 3 * nodes] {
+        z[block..block + 3].copy_from_slice(&y[block..block + 3]);
+        for i in block + 3..block + 3 * nodes {
+            z[i] = y[i] - y[i - 3];
+        }
+    }
+    z[6 * nodes] = y[6 * nodes];
+}
+
+/// Inverse of [`to_relative`].
+fn to_absolute(z: &[f64], y: &mut [f64]) {
+    let nodes = (z.len() - 1) / 6;
+    for block in [0, 3 * nodes] {
+        y[block..block + 3].copy_from_slice(&z[block..block + 3]);
+        for i in block + 3..block + 3 * nodes {
+            y[i] = y[i - 3] + z[i];
+        }
+    }
+    y[6 * nodes] = z[6 * nodes];
 }
 
 /// Initial state `(x, v, W = 0)`.
@@ -180,12 +239,20 @@ fn energy<G: Gravity>(scene: &Scene, gravity: &G, y: &[f64]) -> f64 {
 /// Apoapse radius of the centre of mass of a packed state [m].
 fn apoapse(scene: &Scene, y: &[f64]) -> f64 {
     let n = scene.nodes();
+    let x: Vec<V3> = (0..n).map(|i| node(y, i)).collect();
+    let v: Vec<V3> = (0..n).map(|i| velocity(y, n, i)).collect();
+    com_apoapse(scene, &x, &v)
+}
+
+/// Osculating apoapse radius of the centre of mass of node positions `x` and velocities `v`
+/// (point-mass μ, as in [`crate::run`]) [m].
+pub fn com_apoapse(scene: &Scene, x: &[V3], v: &[V3]) -> f64 {
     let mt: f64 = scene.masses.iter().sum();
     let mut r = V3::zeros();
     let mut u = V3::zeros();
-    for i in 0..n {
-        r += scene.masses[i] * node(y, i);
-        u += scene.masses[i] * velocity(y, n, i);
+    for i in 0..scene.nodes() {
+        r += scene.masses[i] * x[i];
+        u += scene.masses[i] * v[i];
     }
     apsides(scene.planet.gm, &(r / mt), &(u / mt)).apoapse_radius
 }
@@ -218,23 +285,6 @@ fn node_below_surface(scene: &Scene, y: &[f64]) -> Option<usize> {
     })
 }
 
-/// Parabola vertex through `(−h, p2), (0, p1), (h, s)` when `p1` is a local maximum, as in
-/// [`StrainObserver`].
-#[inline]
-fn vertex(p2: f64, p1: f64, s: f64) -> Option<f64> {
-    if p1 >= p2 && p1 >= s {
-        let curv = p2 - 2.0 * p1 + s;
-        if curv < 0.0 {
-            let d = p2 - s;
-            Some(p1 - d * d / (8.0 * curv))
-        } else {
-            Some(p1)
-        }
-    } else {
-        None
-    }
-}
-
 /// Per-sample bookkeeping shared by the baselines: strains, the [`StrainObserver`], the pass
 /// window (the logic of [`crate::run`], on samples) and the failure guards.
 struct Sampler<'s> {
@@ -244,8 +294,8 @@ struct Sampler<'s> {
     last_inside: f64,
     pass_prev: bool,
     /// Largest sampled (not interpolated) strain, whole run and in the pass.
-    raw_peak: f64,
-    raw_peak_pass: f64,
+    raw_peak: At,
+    raw_peak_pass: At,
     failure: Option<(&'static str, String)>,
 }
 
@@ -253,7 +303,10 @@ impl<'s> Sampler<'s> {
     fn new(scene: &'s Scene, y0: &[f64]) -> Self {
         let mut strain = vec![0.0; scene.elements()];
         strains_into(scene, y0, &mut strain);
-        let raw_peak = strain.iter().copied().fold(f64::NAN, f64::max);
+        let mut raw_peak = At::none();
+        for (k, &e) in strain.iter().enumerate() {
+            raw_peak.offer(e, 0.0, k);
+        }
         Sampler {
             scene,
             observer: StrainObserver::new(&strain),
@@ -261,7 +314,7 @@ impl<'s> Sampler<'s> {
             last_inside: f64::NAN,
             pass_prev: false,
             raw_peak,
-            raw_peak_pass: f64::NAN,
+            raw_peak_pass: At::none(),
             failure: None,
         }
     }
@@ -303,10 +356,10 @@ impl<'s> Sampler<'s> {
         self.observer
             .observe(t, h, &self.strain, self.pass_prev, pass_now);
         self.pass_prev = pass_now;
-        for &s in &self.strain {
-            self.raw_peak = self.raw_peak.max(s);
+        for (k, &s) in self.strain.iter().enumerate() {
+            self.raw_peak.offer(s, t, k);
             if pass_now {
-                self.raw_peak_pass = self.raw_peak_pass.max(s);
+                self.raw_peak_pass.offer(s, t, k);
             }
         }
         pass_now
@@ -320,6 +373,7 @@ impl<'s> Sampler<'s> {
         y: &[f64],
         error: Option<(&'static str, String)>,
         counters: (u64, u64, u64),
+        apoapse_probe: f64,
     ) -> Observation {
         let scene = self.scene;
         let n = scene.nodes();
@@ -333,6 +387,7 @@ impl<'s> Sampler<'s> {
             detail,
             x_final: (0..n).map(|i| node(y, i)).collect(),
             delta_apoapse: apoapse(scene, y) - apoapse(scene, y0),
+            delta_apoapse_pass: apoapse_probe - apoapse(scene, y0),
             peak_strain_pass: if has_air {
                 self.observer.peak_pass.value
             } else {
@@ -343,7 +398,19 @@ impl<'s> Sampler<'s> {
             } else {
                 f64::NAN
             },
+            peak_strain_pass_time: if has_air {
+                self.observer.peak_pass.time
+            } else {
+                f64::NAN
+            },
+            peak_strain_pass_element: if has_air {
+                self.observer.peak_pass.element
+            } else {
+                -1
+            },
             peak_strain: self.observer.peak.value,
+            peak_strain_time: self.observer.peak.time,
+            peak_strain_element: self.observer.peak.element,
             slack_events: self.observer.slack_events as f64,
             energy_start: energy(scene, gravity, y0),
             energy_end: energy(scene, gravity, y),
@@ -363,8 +430,10 @@ pub fn rk4_observed<G: Gravity, A: Aero>(
     aero: &A,
     duration: f64,
     steps: u64,
+    probe: Option<u64>,
 ) -> Observation {
-    let mut sys = WorkOde::new(scene, gravity, aero);
+    let mut sys = WorkOde::new(scene, gravity, aero, false);
+    let mut apoapse_probe = f64::NAN;
     let d = sys.dim();
     let y0 = initial_state(scene);
     let mut y = y0.clone();
@@ -413,65 +482,199 @@ pub fn rk4_observed<G: Gravity, A: Aero>(
             *yi = sum;
         }
         taken += 1;
+        if probe == Some(taken) {
+            apoapse_probe = apoapse(scene, &y);
+        }
         sampler.sample(t_end, dt, &y);
         if sampler.failure.is_some() {
             break;
         }
     }
     let c = sys.inner.counters;
-    sampler.finish(gravity, &y0, &y, None, (taken, c.elastic, c.aero))
+    sampler.finish(
+        gravity,
+        &y0,
+        &y,
+        None,
+        (taken, c.elastic, c.aero),
+        apoapse_probe,
+    )
 }
 
-/// A grid interval whose coarse samples show a strain peak, kept for refinement.
+/// Strains and strain rates `ε̇ = d·ḋ/l₀²` of the elements of a packed state.
+fn strains_and_rates(scene: &Scene, y: &[f64], eps: &mut [f64], rate: &mut [f64]) {
+    let n = scene.nodes();
+    let l2 = scene.tether.element_length * scene.tether.element_length;
+    for k in 0..n - 1 {
+        let d = node(y, k + 1) - node(y, k);
+        let dd = velocity(y, n, k + 1) - velocity(y, n, k);
+        eps[k] = (d.norm_squared() - l2) / (2.0 * l2);
+        rate[k] = d.dot(&dd) / l2;
+    }
+}
+
+/// Largest value on `[0, h]` of the cubic Hermite interpolant through `(0, p0)` and
+/// `(h, p1)` with slopes `m0`, `m1`, and the fraction `s ∈ [0, 1]` where it is reached.
+fn hermite_max(p0: f64, m0: f64, p1: f64, m1: f64, h: f64) -> (f64, f64) {
+    // p(s) = a s³ + b s² + c s + p0 on s ∈ [0, 1].
+    let c = h * m0;
+    let b = 3.0 * (p1 - p0) - h * (2.0 * m0 + m1);
+    let a = 2.0 * (p0 - p1) + h * (m0 + m1);
+    let eval = |s: f64| ((a * s + b) * s + c) * s + p0;
+    let mut best = if p0 >= p1 { (p0, 0.0) } else { (p1, 1.0) };
+    let mut try_root = |s: f64| {
+        if s > 0.0 && s < 1.0 {
+            let v = eval(s);
+            if v > best.0 {
+                best = (v, s);
+            }
+        }
+    };
+    // Roots of p'(s) = A s² + B s + C, A = 3a, B = 2b, C = c, without cancellation.
+    let (qa, qb, qc) = (3.0 * a, 2.0 * b, c);
+    if qa != 0.0 {
+        let disc = qb * qb - 4.0 * qa * qc;
+        if disc >= 0.0 {
+            let q = -0.5 * (qb + qb.signum() * disc.sqrt());
+            if q != 0.0 {
+                try_root(q / qa);
+                try_root(qc / q);
+            } else {
+                try_root(0.0);
+            }
+        }
+    } else if qb != 0.0 {
+        try_root(-qc / qb);
+    }
+    best
+}
+
+/// A strain maximum: value, time and element.
+#[derive(Debug, Clone, Copy)]
+struct At {
+    value: f64,
+    time: f64,
+    element: i64,
+}
+
+impl At {
+    fn none() -> Self {
+        At {
+            value: f64::NAN,
+            time: f64::NAN,
+            element: -1,
+        }
+    }
+
+    fn offer(&mut self, value: f64, time: f64, element: usize) {
+        if self.value.is_nan() || value > self.value {
+            *self = At {
+                value,
+                time,
+                element: element as i64,
+            };
+        }
+    }
+
+    fn offer_at(&mut self, other: At) {
+        if self.value.is_nan() || other.value > self.value {
+            *self = other;
+        }
+    }
+}
+
+/// The largest Hermite-interpolated strain over `[t0, t0 + h]` of all elements.
+fn interval_max(t0: f64, h: f64, e0: &[f64], r0: &[f64], e1: &[f64], r1: &[f64]) -> At {
+    let mut best = At::none();
+    for k in 0..e0.len() {
+        let (v, s) = hermite_max(e0[k], r0[k], e1[k], r1[k], h);
+        best.offer(v, t0 + s * h, k);
+    }
+    best
+}
+
+/// A grid interval whose Hermite estimate peaks inside it, kept for refinement.
 #[derive(Debug, Clone)]
 struct Candidate {
-    /// Coarse (parabola-vertex) estimate of the interval's peak.
+    /// Coarse estimate of the interval's peak.
     value: f64,
-    /// Start of the two-sample interval around the peaking sample [s].
+    /// Start of the interval [s].
     t0: f64,
     /// Its end [s].
     t1: f64,
-    /// State at `t0`.
-    y0: Vec<f64>,
-    /// Whether the peaking sample was in the pass window.
+    /// State at `t0`, in element coordinates.
+    z0: Vec<f64>,
+    /// Whether the interval touches the pass window.
     pass: bool,
 }
 
-/// Keeps the `k` highest candidates, one per interval.
-fn offer(list: &mut Vec<Candidate>, k: usize, c: &Candidate) {
-    if let Some(existing) = list.iter_mut().find(|o| o.t0 == c.t0) {
-        existing.value = existing.value.max(c.value);
-        return;
+/// Candidates within a margin of the best coarse estimates (in-pass and whole-run).
+#[derive(Debug, Default)]
+struct Candidates {
+    list: Vec<Candidate>,
+    best_pass: f64,
+    best_whole: f64,
+    prune_at: usize,
+}
+
+/// Relative margin below the best coarse estimate within which intervals are kept.
+const CANDIDATE_MARGIN: f64 = 5e-3;
+
+impl Candidates {
+    fn new() -> Self {
+        Candidates {
+            list: Vec::new(),
+            best_pass: f64::NEG_INFINITY,
+            best_whole: f64::NEG_INFINITY,
+            prune_at: 256,
+        }
     }
-    if list.len() < k {
-        list.push(c.clone());
-        return;
+
+    fn keeps(&self, value: f64, pass: bool) -> bool {
+        let near = |best: f64| value >= best - CANDIDATE_MARGIN * best.abs();
+        (pass && near(self.best_pass)) || near(self.best_whole)
     }
-    let worst = list
-        .iter()
-        .enumerate()
-        .min_by(|a, b| a.1.value.total_cmp(&b.1.value))
-        .map(|(i, w)| (i, w.value));
-    if let Some((i, v)) = worst
-        && c.value > v
-    {
-        list[i] = c.clone();
+
+    fn offer(&mut self, value: f64, pass: bool, make: impl FnOnce() -> Candidate) {
+        if pass {
+            self.best_pass = self.best_pass.max(value);
+        }
+        self.best_whole = self.best_whole.max(value);
+        if !self.keeps(value, pass) {
+            return;
+        }
+        self.list.push(make());
+        if self.list.len() >= self.prune_at {
+            let (bp, bw) = (self.best_pass, self.best_whole);
+            let me = Candidates {
+                list: Vec::new(),
+                best_pass: bp,
+                best_whole: bw,
+                prune_at: 0,
+            };
+            self.list.retain(|c| me.keeps(c.value, c.pass));
+            self.prune_at = (2 * self.list.len()).max(256);
+        }
     }
 }
 
 /// Options of [`dop853_observed`].
 #[derive(Debug, Clone, Copy)]
 pub struct Dop853Sampling {
-    /// Output-grid spacing h_s [s].
-    pub spacing: f64,
-    /// Grid intervals refined per peak kind (in-pass, whole run).
+    /// Intervals refined at least, per peak kind (in-pass, whole run).
     pub candidates: usize,
-    /// Refinement factor R: a refined interval of 2·h_s gets 2R output points.
+    /// Intervals refined at most, per peak kind.
+    pub max_candidates: usize,
+    /// Refinement factor R: a refined interval gets R output points.
     pub refine: usize,
+    /// CPU budget of one run [s]: a run whose projected time (elapsed × duration / simulated
+    /// time, checked after 2 s) or elapsed time exceeds it stops as `budget_exceeded`.
+    pub budget_s: f64,
 }
 
 /// DOP853 at `(rtol, atol)` on a uniform output grid, with the peak refinement of the module
 /// docs; the returned counters include the refinement integrations.
+#[allow(clippy::too_many_arguments)]
 pub fn dop853_observed<G: Gravity, A: Aero>(
     scene: &Scene,
     gravity: &G,
@@ -480,60 +683,102 @@ pub fn dop853_observed<G: Gravity, A: Aero>(
     rtol: f64,
     atol: f64,
     sampling: Dop853Sampling,
+    probe: Option<f64>,
 ) -> Observation {
-    let mut sys = WorkOde::new(scene, gravity, aero);
+    let mut sys = WorkOde::new(scene, gravity, aero, true);
     let y0 = initial_state(scene);
-    let samples = (duration / sampling.spacing).ceil().max(2.0) as usize;
-    let h = duration / samples as f64;
-    let times: Vec<f64> = (1..=samples)
-        .map(|k| if k == samples { duration } else { k as f64 * h })
-        .collect();
-
-    let mut sampler = Sampler::new(scene, &y0);
+    let mut z0 = y0.clone();
+    to_relative(&y0, &mut z0);
+    let mut ybuf = y0.clone();
     let elements = scene.elements();
-    // The two previous samples: (time, state, strains, pass flag).
-    let mut hist: Vec<(f64, Vec<f64>, Vec<f64>, bool)> =
-        vec![(0.0, y0.clone(), sampler.strain.clone(), false)];
-    let mut pass_list: Vec<Candidate> = Vec::new();
-    let mut whole_list: Vec<Candidate> = Vec::new();
+    let mut sampler = Sampler::new(scene, &y0);
+    let mut prev_z = z0.clone();
+    let mut prev_t = 0.0;
+    let mut prev_pass = false;
+    let mut prev_e = vec![0.0; elements];
+    let mut prev_r = vec![0.0; elements];
+    strains_and_rates(scene, &y0, &mut prev_e, &mut prev_r);
+    let mut cur_e = vec![0.0; elements];
+    let mut cur_r = vec![0.0; elements];
+    let mut cands = Candidates::new();
     let mut y_end = y0.clone();
-    let k = sampling.candidates;
-    let result = dop853_each(&mut sys, 0.0, &y0, &times, rtol, atol, |_, t, y| {
-        let pass_now = sampler.sample(t, h, y);
+    let timer = CpuTimer::start();
+    let mut over_budget = None;
+    let mut calls = 0u64;
+    let mut on_step = |t: f64, z: &[f64]| -> bool {
+        if t <= prev_t {
+            return true; // the initial state
+        }
+        calls += 1;
+        if calls.is_multiple_of(256) {
+            let spent = timer.seconds();
+            let projected = spent * duration / t;
+            if spent > sampling.budget_s || (spent > 2.0 && projected > sampling.budget_s) {
+                over_budget = Some(format!(
+                    "DOP853 over its CPU budget of {:.0} s: {spent:.1} s for {t:.1} of {duration:.1} s simulated (projected {projected:.0} s)",
+                    sampling.budget_s
+                ));
+                return false;
+            }
+        }
+        to_absolute(z, &mut ybuf);
+        let y = &ybuf[..];
+        let pass_now = sampler.sample(t, t - prev_t, y);
         y_end.copy_from_slice(y);
         if sampler.failure.is_some() {
-            return;
+            return true;
         }
-        if hist.len() == 2 {
-            let (t2, y2, s2, _) = &hist[0];
-            let (_, _, s1, pass1) = &hist[1];
-            let mut best = f64::NEG_INFINITY;
-            for e in 0..elements {
-                if let Some(v) = vertex(s2[e], s1[e], sampler.strain[e]) {
-                    best = best.max(v);
-                }
-            }
-            if best.is_finite() {
-                let c = Candidate {
-                    value: best,
-                    t0: *t2,
-                    t1: t,
-                    y0: y2.clone(),
-                    pass: *pass1,
-                };
-                if c.pass {
-                    offer(&mut pass_list, k, &c);
-                }
-                offer(&mut whole_list, k, &c);
-            }
-            hist.remove(0);
+        strains_and_rates(scene, y, &mut cur_e, &mut cur_r);
+        let m = interval_max(prev_t, t - prev_t, &prev_e, &prev_r, &cur_e, &cur_r);
+        let ends = prev_e
+            .iter()
+            .chain(cur_e.iter())
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        if m.value > ends {
+            let pass = prev_pass || pass_now;
+            cands.offer(m.value, pass, || Candidate {
+                value: m.value,
+                t0: prev_t,
+                t1: t,
+                z0: prev_z.clone(),
+                pass,
+            });
         }
-        hist.push((t, y.to_vec(), sampler.strain.clone(), pass_now));
-    });
+        prev_z.copy_from_slice(z);
+        prev_t = t;
+        prev_pass = pass_now;
+        std::mem::swap(&mut prev_e, &mut cur_e);
+        std::mem::swap(&mut prev_r, &mut cur_r);
+        true
+    };
+    // Integrated in two legs when there is a probe time, so that the state there is an
+    // end-of-step state.
+    let mut apoapse_probe = f64::NAN;
+    let result = match probe.filter(|t| *t > 0.0 && *t < duration) {
+        Some(tp) => {
+            dop853_steps(&mut sys, 0.0, &z0, tp, rtol, atol, &mut on_step).and_then(|(zp, s1)| {
+                let mut yp = zp.clone();
+                to_absolute(&zp, &mut yp);
+                apoapse_probe = apoapse(scene, &yp);
+                dop853_steps(&mut sys, tp, &zp, duration, rtol, atol, &mut on_step).map(
+                    |(z1, s2)| {
+                        let stats = crate::stepper::reference::RefStats {
+                            steps: s1.steps + s2.steps,
+                            rejected: s1.rejected + s2.rejected,
+                            evaluations: s1.evaluations + s2.evaluations,
+                        };
+                        (z1, stats)
+                    },
+                )
+            })
+        }
+        None => dop853_steps(&mut sys, 0.0, &z0, duration, rtol, atol, &mut on_step),
+    };
 
     let mut steps = 0u64;
     let mut error = match result {
-        Ok(stats) => {
+        Ok((_, stats)) => {
             steps += stats.steps as u64;
             None
         }
@@ -541,68 +786,131 @@ pub fn dop853_observed<G: Gravity, A: Aero>(
             "diverged",
             format!("DOP853: non-finite state or derivative at t = {t:.6} s"),
         )),
-        Err(e) => Some(("solver_failed", format!("DOP853: {e}"))),
+        Err(e) => match over_budget.take() {
+            Some(why) => Some(("budget_exceeded", why)),
+            None => Some(("solver_failed", format!("DOP853: {e}"))),
+        },
     };
-    let mut obs_peak = sampler.raw_peak;
-    let mut obs_peak_pass = sampler.raw_peak_pass;
+    let mut peak = sampler.raw_peak;
+    let mut peak_pass = sampler.raw_peak_pass;
     if error.is_none() && sampler.failure.is_none() {
-        // Refine the candidate intervals (each once, even when it is in both lists).
-        let mut all: Vec<Candidate> = whole_list.clone();
-        for c in &pass_list {
-            if !all.iter().any(|o| o.t0 == c.t0) {
-                all.push(c.clone());
-            }
-        }
-        let points = 2 * sampling.refine.max(1);
-        let mut strain = vec![0.0; elements];
-        for c in &all {
-            let hf = (c.t1 - c.t0) / points as f64;
-            let fine: Vec<f64> = (1..=points)
-                .map(|j| {
-                    if j == points {
-                        c.t1
-                    } else {
-                        c.t0 + j as f64 * hf
-                    }
-                })
-                .collect();
-            strains_into(scene, &c.y0, &mut strain);
-            let mut p2 = strain.clone();
-            let mut p1 = strain.clone();
-            let mut count = 1usize;
-            let mut peak = strain.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            let r = dop853_each(&mut sys, c.t0, &c.y0, &fine, rtol, atol, |_, _, y| {
-                strains_into(scene, y, &mut strain);
-                for e in 0..elements {
-                    if count >= 2
-                        && let Some(v) = vertex(p2[e], p1[e], strain[e])
-                    {
-                        peak = peak.max(v);
-                    }
-                    peak = peak.max(strain[e]);
-                    p2[e] = p1[e];
-                    p1[e] = strain[e];
-                }
-                count += 1;
-            });
-            match r {
-                Ok(stats) => steps += stats.steps as u64,
-                Err(e) => {
-                    error = Some(("solver_failed", format!("DOP853 peak refinement: {e}")));
+        // Refine candidates in descending coarse order until the next one cannot beat the
+        // best refined peak by more than twice the largest coarse error seen.
+        let mut refined: Vec<(f64, At)> = Vec::new();
+        let points = sampling.refine.max(2);
+        let mut e0 = vec![0.0; elements];
+        let mut r0 = vec![0.0; elements];
+        let mut e1 = vec![0.0; elements];
+        let mut r1 = vec![0.0; elements];
+        for kind_pass in [true, false] {
+            let mut list: Vec<&Candidate> =
+                cands.list.iter().filter(|c| !kind_pass || c.pass).collect();
+            list.sort_by(|a, b| b.value.total_cmp(&a.value));
+            let mut best = if kind_pass { peak_pass } else { peak };
+            let mut worst_coarse_error = 0.0f64;
+            for (i, c) in list.iter().enumerate() {
+                if i >= sampling.max_candidates
+                    || (i >= sampling.candidates && c.value + 2.0 * worst_coarse_error < best.value)
+                {
                     break;
                 }
+                let at = match refined.iter().find(|(t0, _)| *t0 == c.t0) {
+                    Some((_, at)) => *at,
+                    None => {
+                        let hf = (c.t1 - c.t0) / points as f64;
+                        let fine: Vec<f64> = (1..=points)
+                            .map(|j| {
+                                if j == points {
+                                    c.t1
+                                } else {
+                                    c.t0 + j as f64 * hf
+                                }
+                            })
+                            .collect();
+                        to_absolute(&c.z0, &mut ybuf);
+                        strains_and_rates(scene, &ybuf, &mut e0, &mut r0);
+                        let mut tp = c.t0;
+                        let mut at = At::none();
+                        let r = dop853_each(&mut sys, c.t0, &c.z0, &fine, rtol, atol, |_, t, z| {
+                            to_absolute(z, &mut ybuf);
+                            strains_and_rates(scene, &ybuf, &mut e1, &mut r1);
+                            at.offer_at(interval_max(tp, t - tp, &e0, &r0, &e1, &r1));
+                            std::mem::swap(&mut e0, &mut e1);
+                            std::mem::swap(&mut r0, &mut r1);
+                            tp = t;
+                        });
+                        match r {
+                            Ok(stats) => steps += stats.steps as u64,
+                            Err(e) => {
+                                error =
+                                    Some(("solver_failed", format!("DOP853 peak refinement: {e}")));
+                                break;
+                            }
+                        }
+                        refined.push((c.t0, at));
+                        at
+                    }
+                };
+                worst_coarse_error = worst_coarse_error.max((at.value - c.value).abs());
+                best.offer_at(at);
             }
-            obs_peak = obs_peak.max(peak);
-            if pass_list.iter().any(|o| o.t0 == c.t0) {
-                obs_peak_pass = obs_peak_pass.max(peak);
+            if kind_pass {
+                peak_pass = best;
+            } else {
+                peak = best;
             }
         }
     }
     let c = sys.inner.counters;
-    let mut obs = sampler.finish(gravity, &y0, &y_end, error, (steps, c.elastic, c.aero));
-    obs.peak_strain = obs_peak;
+    let mut obs = sampler.finish(
+        gravity,
+        &y0,
+        &y_end,
+        error,
+        (steps, c.elastic, c.aero),
+        apoapse_probe,
+    );
+    obs.peak_strain = peak.value;
+    obs.peak_strain_time = peak.time;
+    obs.peak_strain_element = peak.element;
     if scene.drag.is_some() {
-        obs.peak_strain_pass = obs_peak_pass;
+        obs.peak_strain_pass = peak_pass.value;
+        obs.peak_strain_pass_time = peak_pass.time;
+        obs.peak_strain_pass_element = peak_pass.element;
     }
     obs
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hermite_max_of_a_parabola_and_of_a_monotone_cubic() {
+        // p(t) = 1 − (t − 0.3)² on [0, 1]: values and slopes at both ends.
+        let p = |t: f64| 1.0 - (t - 0.3) * (t - 0.3);
+        let dp = |t: f64| -2.0 * (t - 0.3);
+        let (v, s) = hermite_max(p(0.0), dp(0.0), p(1.0), dp(1.0), 1.0);
+        assert!(
+            (v - 1.0).abs() < 1e-14 && (s - 0.3).abs() < 1e-12,
+            "{v} {s}"
+        );
+        // Monotone: the end value.
+        let (v, s) = hermite_max(0.0, 1.0, 1.0, 1.0, 1.0);
+        assert_eq!((v, s), (1.0, 1.0));
+    }
+
+    #[test]
+    fn element_coordinates_round_trip() {
+        let y: Vec<f64> = (0..6 * 4 + 1).map(|i| (i as f64).sin() * 1e6).collect();
+        let mut z = y.clone();
+        let mut back = y.clone();
+        to_relative(&y, &mut z);
+        to_absolute(&z, &mut back);
+        for (a, b) in y.iter().zip(&back) {
+            assert!((a - b).abs() <= 1e-9 * a.abs().max(1.0), "{a} {b}");
+        }
+        // Node 2 minus node 1, first component, lives at index 3·2 of the position block.
+        assert!((z[6] - (y[6] - y[3])).abs() < 1e-6);
+    }
 }

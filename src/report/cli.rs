@@ -41,9 +41,18 @@ pub struct PrecisionArgs {
     /// DOP853 tolerances [default: 1e-3 ... 1e-11 by decades].
     #[arg(long, value_delimiter = ',')]
     pub rtols: Option<Vec<f64>>,
-    /// Steps of the coarser Richardson run [default: the second-finest rung].
+    /// Steps of the coarser Richardson run [default: the finest rung].
     #[arg(long)]
     pub richardson_steps: Option<u64>,
+    /// Reference tolerances tried in turn [default: 1e-12,1e-11,...,1e-6].
+    #[arg(long, value_delimiter = ',')]
+    pub reference_rtols: Option<Vec<f64>>,
+    /// CPU budget of one DOP853 ladder run, seconds [default: 300].
+    #[arg(long)]
+    pub budget: Option<f64>,
+    /// CPU budget of one reference attempt, seconds [default: 900].
+    #[arg(long)]
+    pub reference_budget: Option<f64>,
     /// Do not call the Python plotting step.
     #[arg(long)]
     pub no_plot: bool,
@@ -137,6 +146,31 @@ pub fn options_from(args: &PrecisionArgs) -> Result<PrecisionOptions, SpecError>
             ));
         }
         o.rtols = r.clone();
+    }
+    if let Some(r) = &args.reference_rtols {
+        if r.is_empty() || r.iter().any(|x| !(*x > 0.0 && *x < 1.0)) {
+            return Err(SpecError::new(
+                "--reference-rtols",
+                format!("{r:?}"),
+                "values in (0, 1)",
+            ));
+        }
+        o.reference_rtols = r.clone();
+    }
+    for (key, v, slot) in [
+        ("--budget", args.budget, &mut o.budget_s),
+        (
+            "--reference-budget",
+            args.reference_budget,
+            &mut o.reference_budget_s,
+        ),
+    ] {
+        if let Some(v) = v {
+            if v.is_nan() || v <= 0.0 {
+                return Err(SpecError::new(key, v, "a positive number of seconds"));
+            }
+            *slot = v;
+        }
     }
     if let Some(n) = args.richardson_steps {
         o.richardson_steps = Some(n);

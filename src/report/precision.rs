@@ -134,6 +134,9 @@ pub enum Quantity {
     FinalPosition,
     /// Change of the centre of mass's osculating apoapse over the run.
     DeltaApoapse,
+    /// … from the start to just after the atmospheric pass (scenes with air): the drag
+    /// decrement before the chaotic post-pass motion can move the osculating elements.
+    DeltaApoapsePass,
     /// Peak strain during the atmospheric pass (scenes with air).
     PeakStrainPass,
     /// Slack events during the pass (scenes with air).
@@ -150,9 +153,10 @@ pub enum Quantity {
 
 impl Quantity {
     /// All quantities, in table order.
-    pub const ALL: [Quantity; 8] = [
+    pub const ALL: [Quantity; 9] = [
         Quantity::FinalPosition,
         Quantity::DeltaApoapse,
+        Quantity::DeltaApoapsePass,
         Quantity::PeakStrainPass,
         Quantity::SlackEventsPass,
         Quantity::PeakStrain,
@@ -166,6 +170,7 @@ impl Quantity {
         match self {
             Quantity::FinalPosition => "final_position",
             Quantity::DeltaApoapse => "delta_apoapse",
+            Quantity::DeltaApoapsePass => "delta_apoapse_pass",
             Quantity::PeakStrainPass => "peak_strain_pass",
             Quantity::SlackEventsPass => "slack_events_pass",
             Quantity::PeakStrain => "peak_strain",
@@ -178,7 +183,7 @@ impl Quantity {
     /// Unit of the absolute error.
     pub fn unit(self) -> &'static str {
         match self {
-            Quantity::FinalPosition | Quantity::DeltaApoapse => "m",
+            Quantity::FinalPosition | Quantity::DeltaApoapse | Quantity::DeltaApoapsePass => "m",
             Quantity::EnergyDrift | Quantity::EnergyBalance => "J",
             _ => "1",
         }
@@ -191,7 +196,11 @@ impl Quantity {
                 "larger |x - x_ref| of orbiter and probe at the end",
                 "the tether length",
             ),
-            Quantity::DeltaApoapse => ("|dApo - dApo_ref|", "|dApo_ref|"),
+            Quantity::DeltaApoapse => ("|dApo - dApo_ref| at the end of the run", "|dApo_ref|"),
+            Quantity::DeltaApoapsePass => (
+                "|dApo - dApo_ref| just after the pass (at probe_time_s of reference.json)",
+                "|dApo_ref|",
+            ),
             Quantity::PeakStrainPass => ("|peak - peak_ref| in the pass", "the reference peak"),
             Quantity::SlackEventsPass => (
                 "|count - count_ref| of slack events in the pass",
@@ -214,9 +223,10 @@ impl Quantity {
     pub fn applies(self, has_air: bool) -> bool {
         match self {
             Quantity::FinalPosition | Quantity::EnergyDrift => !has_air,
-            Quantity::PeakStrainPass | Quantity::SlackEventsPass | Quantity::EnergyBalance => {
-                has_air
-            }
+            Quantity::DeltaApoapsePass
+            | Quantity::PeakStrainPass
+            | Quantity::SlackEventsPass
+            | Quantity::EnergyBalance => has_air,
             _ => true,
         }
     }
@@ -243,12 +253,22 @@ pub struct Observation {
     pub x_final: Vec<V3>,
     /// Δapoapse of the centre of mass [m].
     pub delta_apoapse: f64,
+    /// Δapoapse from the start to the probe time just after the pass [m] (NaN without).
+    pub delta_apoapse_pass: f64,
     /// In-pass peak strain (NaN without air).
     pub peak_strain_pass: f64,
+    /// Its time [s].
+    pub peak_strain_pass_time: f64,
+    /// Its element (0 at the orbiter; −1 without a pass).
+    pub peak_strain_pass_element: i64,
     /// In-pass slack events (NaN without air).
     pub slack_events_pass: f64,
     /// Whole-run peak strain.
     pub peak_strain: f64,
+    /// Its time [s].
+    pub peak_strain_time: f64,
+    /// Its element.
+    pub peak_strain_element: i64,
     /// Whole-run slack events.
     pub slack_events: f64,
     /// Mechanical energy at the start [J].
@@ -278,6 +298,7 @@ impl Observation {
         match q {
             Quantity::FinalPosition => f64::NAN,
             Quantity::DeltaApoapse => self.delta_apoapse,
+            Quantity::DeltaApoapsePass => self.delta_apoapse_pass,
             Quantity::PeakStrainPass => self.peak_strain_pass,
             Quantity::SlackEventsPass => self.slack_events_pass,
             Quantity::PeakStrain => self.peak_strain,
@@ -381,19 +402,28 @@ pub struct PrecisionOptions {
     pub rk4: bool,
     /// DOP853 relative tolerances (`atol = rtol × 1` in SI units).
     pub rtols: Vec<f64>,
-    /// Reference tolerances, tried in turn until one succeeds.
+    /// Reference tolerances, tried in turn until one succeeds (within its budget).
     pub reference_rtols: Vec<f64>,
-    /// DOP853 output grid: samples per axial period 2π/ω_max.
-    pub samples_per_axial_period: f64,
-    /// DOP853 peak refinement: intervals refined per peak kind.
+    /// CPU budget of one reference attempt [s] (projected from its progress; see
+    /// [`Dop853Sampling::budget_s`]).
+    pub reference_budget_s: f64,
+    /// CPU budget of one DOP853 ladder run [s]; a run over it is a `budget_exceeded` row.
+    pub budget_s: f64,
+    /// Runs whose first timing exceeds this [s] are not repeated (their one time is the
+    /// median): long runs are timed precisely enough once.
+    pub repeat_max_s: f64,
+    /// DOP853 peak refinement: intervals refined at least, per peak kind.
     pub refine_candidates: usize,
+    /// DOP853 peak refinement: intervals refined at most, per peak kind.
+    pub refine_max_candidates: usize,
     /// DOP853 peak refinement factor R.
     pub refine_factor: usize,
     /// Whether to run the Richardson cross-check.
     pub richardson: bool,
     /// Corrector tolerance of the Richardson runs.
     pub richardson_tolerance: f64,
-    /// Step count of the coarser Richardson run; `None`: the second-finest rung.
+    /// Step count of the coarser Richardson run; `None`: the finest rung (the finer run
+    /// halves its step once more).
     pub richardson_steps: Option<u64>,
     /// Errors below this factor times the reference disagreement are not claimed.
     pub floor_factor: f64,
@@ -412,9 +442,12 @@ impl Default for PrecisionOptions {
             extra_coarse_rungs: 1,
             rk4: true,
             rtols: (3..=11).map(|k| 10f64.powi(-k)).collect(),
-            reference_rtols: vec![1e-13, 1e-12],
-            samples_per_axial_period: 8.0,
-            refine_candidates: 8,
+            reference_rtols: vec![1e-12, 1e-11, 1e-10, 1e-9, 1e-8, 1e-7, 1e-6],
+            reference_budget_s: 900.0,
+            budget_s: 300.0,
+            repeat_max_s: 20.0,
+            refine_candidates: 4,
+            refine_max_candidates: 64,
             refine_factor: 256,
             richardson: true,
             richardson_tolerance: 1e-13,
@@ -435,7 +468,7 @@ impl PrecisionOptions {
             rungs: 3,
             extra_coarse_rungs: 0,
             rtols: vec![1e-4, 1e-6, 1e-8],
-            reference_rtols: vec![1e-12, 1e-11],
+            reference_rtols: vec![1e-11, 1e-10],
             perturbations_m: vec![-1e-6, 1e-6],
             ..Default::default()
         }
@@ -459,8 +492,11 @@ pub struct PrecisionRow {
     pub observation: Observation,
     /// Raw `(quantity, absolute, relative)` errors, NaN where undefined.
     pub errors: Vec<(Quantity, f64, f64)>,
-    /// Quantities whose error lies below the reference floor (not claimed).
+    /// Quantities whose raw error lies below the reference floor: the table reports the
+    /// floor (an upper bound) instead, or NaN where the floor is not below 100 %.
     pub below_floor: Vec<Quantity>,
+    /// `(quantity, floor_abs, floor_rel)` of those quantities.
+    floors: Vec<(Quantity, f64, f64)>,
 }
 
 impl PrecisionRow {
@@ -473,12 +509,13 @@ impl PrecisionRow {
             .unwrap_or((f64::NAN, f64::NAN))
     }
 
-    /// The error as claimed by the report: NaN below the reference floor.
+    /// The error as claimed by the report: below the reference floor, the floor itself (the
+    /// error is at most that); NaN when the floor is 100 % or more (not measurable).
     pub fn claimed(&self, q: Quantity) -> (f64, f64) {
-        if self.below_floor.contains(&q) {
-            (f64::NAN, f64::NAN)
-        } else {
-            self.error(q)
+        match self.floors.iter().find(|f| f.0 == q) {
+            Some(&(_, fa, fr)) if fr < 1.0 => (fa, fr),
+            Some(_) => (f64::NAN, f64::NAN),
+            None => self.error(q),
         }
     }
 }
@@ -528,6 +565,8 @@ pub struct Agreement {
     pub rel: f64,
     /// Smallest absolute error the report claims (`floor_factor × abs`).
     pub floor_abs: f64,
+    /// … relative (`floor_factor × rel`); at 100 % or more the quantity is not claimed at all.
+    pub floor_rel: f64,
 }
 
 /// The chaos study: the scene as given, with perturbed initial periapse.
@@ -609,6 +648,8 @@ pub struct PrecisionReport {
     pub tether_length_m: f64,
     /// Steps of the coarsest regular rung.
     pub coarse_steps: u64,
+    /// Time at which [`Quantity::DeltaApoapsePass`] is measured [s] (NaN without a pass).
+    pub probe_time_s: f64,
     /// The options it ran with.
     pub options: PrecisionOptions,
     /// The reference solution.
@@ -656,11 +697,15 @@ fn median(v: &[f64]) -> f64 {
 
 /// Runs `f` once, and `repeats − 1` more times when it succeeded; returns the first
 /// observation and every CPU time.
-fn timed(repeats: usize, mut f: impl FnMut() -> Observation) -> (Observation, Vec<f64>) {
+fn timed(
+    repeats: usize,
+    repeat_max_s: f64,
+    mut f: impl FnMut() -> Observation,
+) -> (Observation, Vec<f64>) {
     let t = CpuTimer::start();
     let obs = f();
     let mut times = vec![t.seconds()];
-    if obs.ok() {
+    if obs.ok() && times[0] <= repeat_max_s {
         for _ in 1..repeats.max(1) {
             let t = CpuTimer::start();
             let _ = f();
@@ -678,8 +723,13 @@ fn genalpha_scene(
     steps: u64,
     duration: f64,
     tolerance: Option<f64>,
+    probe: Option<u64>,
 ) -> Result<Scene, SpecError> {
     let mut s = spec.clone();
+    s.output.timeseries_every = probe
+        .filter(|k| *k > 0 && *k <= u32::MAX as u64)
+        .map(|k| k as u32)
+        .unwrap_or(0);
     s.integrator.mode = mode;
     s.integrator.rho_b = rho_b;
     // Slightly above duration/steps, so that Scene::build's ceil() gives exactly `steps`.
@@ -691,15 +741,34 @@ fn genalpha_scene(
 }
 
 /// Observes a generalized-α run of a built scene.
-fn observe_genalpha(scene: &Scene, ws: &mut Workspace) -> Observation {
+///
+/// A scene built with a probe step ([`genalpha_scene`]) records a time series every `probe`
+/// steps; the state at that step gives [`Observation::delta_apoapse_pass`].
+fn observe_genalpha(scene: &Scene, ws: &mut Workspace, probe: Option<u64>) -> Observation {
     let out = run_scene(scene, ws);
     let s = out.summary;
     let has_air = scene.drag.is_some();
+    let n = scene.nodes();
+    let delta_apoapse_pass = match (probe, out.timeseries.as_ref()) {
+        (Some(k), Some(ts)) => ts
+            .steps
+            .iter()
+            .position(|&st| st == k)
+            .map(|j| {
+                let x = &ts.position[j * n..(j + 1) * n];
+                let v = &ts.velocity[j * n..(j + 1) * n];
+                baselines::com_apoapse(scene, x, v)
+                    - baselines::com_apoapse(scene, &scene.x0, &scene.v0)
+            })
+            .unwrap_or(f64::NAN),
+        _ => f64::NAN,
+    };
     Observation {
         status: s.status.as_str().to_string(),
         detail: s.status_detail,
         x_final: ws.x.clone(),
         delta_apoapse: s.apoapse_end - s.apoapse_start,
+        delta_apoapse_pass,
         peak_strain_pass: if has_air {
             s.peak_strain_pass
         } else {
@@ -710,7 +779,11 @@ fn observe_genalpha(scene: &Scene, ws: &mut Workspace) -> Observation {
         } else {
             f64::NAN
         },
+        peak_strain_pass_time: s.peak_strain_pass_time,
+        peak_strain_pass_element: s.peak_strain_pass_element,
         peak_strain: s.peak_strain,
+        peak_strain_time: s.peak_strain_time,
+        peak_strain_element: s.peak_strain_element,
         slack_events: s.slack_events as f64,
         energy_start: s.energy_start,
         energy_end: s.energy_end,
@@ -741,6 +814,7 @@ fn extrapolate(coarse: &Observation, fine: &Observation) -> Observation {
         .map(|(c, f)| (4.0 * f - c) / 3.0)
         .collect();
     e.delta_apoapse = r(coarse.delta_apoapse, fine.delta_apoapse);
+    e.delta_apoapse_pass = r(coarse.delta_apoapse_pass, fine.delta_apoapse_pass);
     e.peak_strain_pass = r(coarse.peak_strain_pass, fine.peak_strain_pass);
     e.peak_strain = r(coarse.peak_strain, fine.peak_strain);
     e.energy_end = r(coarse.energy_end, fine.energy_end);
@@ -911,8 +985,19 @@ impl PrecisionReport {
             "below_reference_floor",
             DType::Utf8,
             "",
-            "quantities whose error is below floor_factor x the reference disagreement (NaN above)",
+            "quantities whose raw error is below floor_factor x the reference disagreement: their err_ columns hold that floor (an upper bound), or NaN where the floor is >= 100 %",
         ));
+        for q in Quantity::ALL {
+            specs.push(ColumnSpec::new(
+                &format!("raw_{}_abs", q.name()),
+                DType::F64,
+                q.unit(),
+                &format!(
+                    "unfiltered absolute error in {} (no reference floor)",
+                    q.name()
+                ),
+            ));
+        }
         let mut t = Table::new(specs);
         for r in &self.rows {
             let (mode, rho) = match r.method {
@@ -948,6 +1033,9 @@ impl PrecisionReport {
                     .collect::<Vec<_>>()
                     .join(","),
             ));
+            for q in Quantity::ALL {
+                v.push(Value::F64(r.error(q).0));
+            }
             t.push_row(v);
         }
         t
@@ -995,6 +1083,8 @@ impl PrecisionReport {
                     "rel": num(a.rel),
                     "unit": a.quantity.unit(),
                     "floor_abs": num(a.floor_abs),
+                    "floor_rel": num(a.floor_rel),
+                    "claimed": a.floor_rel < 1.0,
                     "smallest_claimed_abs": num(smallest),
                     "smallest_claimed_over_disagreement": num(smallest / a.abs),
                     "omitted_rows": omitted,
@@ -1052,6 +1142,7 @@ impl PrecisionReport {
             "tether_length_m": self.tether_length_m,
             "coarse_steps": self.coarse_steps,
             "coarse_dt_s": self.duration_s / self.coarse_steps as f64,
+            "probe_time_s": num(self.probe_time_s),
             "clock": self.clock,
             "total_time_s": self.total_time_s,
             "options": {
@@ -1062,10 +1153,14 @@ impl PrecisionReport {
                 "rungs": o.rungs,
                 "extra_coarse_rungs": o.extra_coarse_rungs,
                 "rtols": o.rtols,
-                "samples_per_axial_period": o.samples_per_axial_period,
                 "refine_candidates": o.refine_candidates,
                 "refine_factor": o.refine_factor,
                 "floor_factor": o.floor_factor,
+                "reference_rtols": o.reference_rtols,
+                "reference_budget_s": o.reference_budget_s,
+                "budget_s": o.budget_s,
+                "repeat_max_s": o.repeat_max_s,
+                "richardson_tolerance": o.richardson_tolerance,
             },
             "reference": {
                 "method": "dop853",
@@ -1156,23 +1251,33 @@ pub fn precision_report(
     let has_air = base.drag.is_some();
     let omega_max = base.omega_max;
     let length = spec.tether.length_m;
-    let coarse_steps = ((duration * omega_max / opts.coarse_omega_dt).ceil() as u64).max(1);
+    // The coarsest rung of all (extra coarse rungs included) divides every rung, so that the
+    // probe time after the pass is a step time of every fixed-step run.
+    let unit_steps = ((duration * omega_max
+        / (opts.coarse_omega_dt * (1u64 << opts.extra_coarse_rungs) as f64))
+        .ceil() as u64)
+        .max(1);
+    let coarse_steps = unit_steps << opts.extra_coarse_rungs;
     let mut ladder: Vec<u64> = Vec::new();
     for k in (1..=opts.extra_coarse_rungs).rev() {
-        ladder.push(coarse_steps.div_ceil(1u64 << k).max(1));
+        ladder.push(coarse_steps >> k);
     }
     for k in 0..opts.rungs {
         ladder.push(coarse_steps << k);
     }
-    ladder.dedup();
     let quantities: Vec<Quantity> = Quantity::ALL
         .into_iter()
         .filter(|q| q.applies(has_air))
         .collect();
     let sampling = Dop853Sampling {
-        spacing: std::f64::consts::TAU / omega_max / opts.samples_per_axial_period,
         candidates: opts.refine_candidates,
+        max_candidates: opts.refine_max_candidates,
         refine: opts.refine_factor,
+        budget_s: opts.budget_s,
+    };
+    let reference_sampling = Dop853Sampling {
+        budget_s: opts.reference_budget_s,
+        ..sampling
     };
     progress(&format!(
         "{}: {:.1} s, omega_max {:.4} rad/s, coarse {} steps (dt {:.5} s, Omega {:.3}), ladder {:?}",
@@ -1185,6 +1290,26 @@ pub fn precision_report(
         ladder
     ));
 
+    // 0. Probe time just after the pass, from the scene as given: the first step of the
+    // coarsest rung at least two of its steps after the pass window ends.
+    let mut ws = Workspace::new();
+    let probe_unit: Option<u64> = if has_air {
+        let out = run_scene(&base, &mut ws).summary;
+        let dt_u = duration / unit_steps as f64;
+        let j = ((out.pass_end / dt_u).ceil() as u64).saturating_add(2);
+        progress(&format!(
+            "pass window of the scene as given: {:.3} s to {:.3} s; probe at {:.3} s",
+            out.pass_start,
+            out.pass_end,
+            j as f64 * dt_u
+        ));
+        (out.pass_end.is_finite() && j < unit_steps).then_some(j)
+    } else {
+        None
+    };
+    let probe_time = probe_unit.map(|j| duration * j as f64 / unit_steps as f64);
+    let probe_step = |n: u64| probe_unit.map(|j| j * (n / unit_steps));
+
     // 1. Reference.
     let mut failed = Vec::new();
     let mut reference = None;
@@ -1192,7 +1317,14 @@ pub fn precision_report(
         let atol = rtol;
         let t = CpuTimer::start();
         let obs = with_models!(base, |g, a| baselines::dop853_observed(
-            &base, g, a, duration, rtol, atol, sampling
+            &base,
+            g,
+            a,
+            duration,
+            rtol,
+            atol,
+            reference_sampling,
+            probe_time
         ));
         let cpu = t.seconds();
         progress(&format!(
@@ -1221,13 +1353,13 @@ pub fn precision_report(
     let refobs = reference.observation.clone();
 
     // 2. Richardson cross-check.
-    let mut ws = Workspace::new();
     let richardson = if opts.richardson {
-        let n = opts
-            .richardson_steps
-            .unwrap_or(ladder[ladder.len().saturating_sub(2)]);
+        let n = opts.richardson_steps.unwrap_or(ladder[ladder.len() - 1]);
         let t = CpuTimer::start();
-        let run = |n: u64, ws: &mut Workspace| -> Result<(Observation, f64), SpecError> {
+        let mut run = |n: u64| -> Result<(Observation, f64), SpecError> {
+            let probe = probe_unit
+                .filter(|_| n.is_multiple_of(unit_steps))
+                .map(|j| j * (n / unit_steps));
             let s = genalpha_scene(
                 spec,
                 StepperMode::Converged,
@@ -1235,6 +1367,7 @@ pub fn precision_report(
                 n,
                 duration,
                 Some(opts.richardson_tolerance),
+                probe,
             )?;
             if s.steps != n {
                 return Err(SpecError::new(
@@ -1243,10 +1376,10 @@ pub fn precision_report(
                     format!("a step giving exactly {n} steps (Richardson)"),
                 ));
             }
-            Ok((observe_genalpha(&s, ws), s.dt))
+            Ok((observe_genalpha(&s, &mut ws, probe), s.dt))
         };
-        let (coarse, dt) = run(n, &mut ws)?;
-        let (fine, _) = run(2 * n, &mut ws)?;
+        let (coarse, dt) = run(n)?;
+        let (fine, _) = run(2 * n)?;
         let cpu = t.seconds();
         progress(&format!(
             "richardson converged rho 1, {n} and {} steps: {} / {} in {cpu:.2} s",
@@ -1277,6 +1410,7 @@ pub fn precision_report(
                     abs,
                     rel,
                     floor_abs: opts.floor_factor * abs,
+                    floor_rel: opts.floor_factor * rel,
                 }
             })
             .collect(),
@@ -1301,7 +1435,7 @@ pub fn precision_report(
                           times: Vec<f64>| {
         let errors = errors_of(&obs);
         let headline = if has_air {
-            Quantity::DeltaApoapse
+            Quantity::PeakStrainPass
         } else {
             Quantity::FinalPosition
         };
@@ -1327,6 +1461,7 @@ pub fn precision_report(
             observation: obs,
             errors,
             below_floor: Vec::new(),
+            floors: Vec::new(),
         });
     };
 
@@ -1335,8 +1470,11 @@ pub fn precision_report(
     for &mode in &modes {
         for &rho_b in &opts.rho_values {
             for &n in &ladder {
-                let scene = genalpha_scene(spec, mode, rho_b, n, duration, None)?;
-                let (obs, times) = timed(opts.repeats, || observe_genalpha(&scene, &mut ws));
+                let probe = probe_step(n);
+                let scene = genalpha_scene(spec, mode, rho_b, n, duration, None, probe)?;
+                let (obs, times) = timed(opts.repeats, opts.repeat_max_s, || {
+                    observe_genalpha(&scene, &mut ws, probe)
+                });
                 report_row(
                     &mut rows,
                     Method::GenAlpha { mode, rho_b },
@@ -1353,9 +1491,10 @@ pub fn precision_report(
     if opts.rk4 {
         for &n in &ladder {
             let dt = duration / n as f64;
-            let (obs, times) = timed(opts.repeats, || {
+            let probe = probe_step(n);
+            let (obs, times) = timed(opts.repeats, opts.repeat_max_s, || {
                 with_models!(base, |g, a| baselines::rk4_observed(
-                    &base, g, a, duration, n
+                    &base, g, a, duration, n, probe
                 ))
             });
             report_row(&mut rows, Method::Rk4, dt, omega_max * dt, obs, times);
@@ -1364,21 +1503,24 @@ pub fn precision_report(
 
     // 5. DOP853 over the tolerances.
     for &rtol in &opts.rtols {
-        let (obs, times) = timed(opts.repeats, || {
+        let (obs, times) = timed(opts.repeats, opts.repeat_max_s, || {
             with_models!(base, |g, a| baselines::dop853_observed(
-                &base, g, a, duration, rtol, rtol, sampling
+                &base, g, a, duration, rtol, rtol, sampling, probe_time
             ))
         });
         let om = omega_max * duration / obs.steps.max(1) as f64;
         report_row(&mut rows, Method::Dop853, rtol, om, obs, times);
     }
 
-    // 6. Claims below the reference floor are omitted.
+    // 6. No claim below the reference floor: the floor is reported instead (an upper bound),
+    // and a quantity whose floor is 100 % or more is not reported at all.
     for r in rows.iter_mut() {
         for a in &agreement {
             let e = r.error(a.quantity).0;
-            if e.is_finite() && a.floor_abs.is_finite() && e < a.floor_abs {
+            let unmeasurable = a.floor_rel.is_nan() || a.floor_rel >= 1.0;
+            if e.is_finite() && (unmeasurable || e < a.floor_abs) {
                 r.below_floor.push(a.quantity);
+                r.floors.push((a.quantity, a.floor_abs, a.floor_rel));
             }
         }
     }
@@ -1394,9 +1536,11 @@ pub fn precision_report(
         for &d in &perturbations {
             let mut s = spec.clone();
             s.orbit.periapse_altitude_m += d;
-            let scene = Scene::build(&s)?;
+            let mut scene = Scene::build(&s)?;
             dt = scene.dt;
-            let obs = observe_genalpha(&scene, &mut ws);
+            let probe = probe_time.map(|t| ((t / scene.dt).round() as u64).max(1));
+            scene.timeseries_every = probe.map(|k| k.min(u32::MAX as u64) as u32).unwrap_or(0);
+            let obs = observe_genalpha(&scene, &mut ws, probe);
             progress(&format!(
                 "chaos: periapse {d:+e} m: {} peak strain {:.6e}, slack events {}, delta apoapse {:.6} m",
                 obs.status, obs.peak_strain, obs.slack_events, obs.delta_apoapse
@@ -1422,6 +1566,7 @@ pub fn precision_report(
         omega_max,
         tether_length_m: length,
         coarse_steps,
+        probe_time_s: probe_time.unwrap_or(f64::NAN),
         options: opts.clone(),
         reference,
         richardson,
@@ -1452,4 +1597,45 @@ pub fn write_precision_report(dir: &Path, report: &PrecisionReport) -> std::io::
     let text =
         serde_json::to_string_pretty(&report.reference_json()).map_err(std::io::Error::other)?;
     std::fs::write(dir.join("reference.json"), text + "\n")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn modes_come_from_the_enum() {
+        let modes = stepper_modes();
+        assert!(modes.contains(&StepperMode::OnePass), "{modes:?}");
+        assert!(modes.contains(&StepperMode::Converged), "{modes:?}");
+        let mut names: Vec<&str> = modes.iter().map(|m| m.as_str()).collect();
+        names.dedup();
+        assert_eq!(names.len(), modes.len());
+    }
+
+    #[test]
+    fn observed_order_of_a_power_law() {
+        let pts: Vec<(f64, f64)> = [1.0, 0.5, 0.25, 0.125]
+            .iter()
+            .map(|h: &f64| (*h, 3.0 * h.powi(4)))
+            .collect();
+        assert!((observed_order(&pts) - 4.0).abs() < 1e-12);
+        assert!(observed_order(&pts[..1]).is_nan());
+    }
+
+    #[test]
+    fn method_names_match_the_analysis_package() {
+        let m = Method::GenAlpha {
+            mode: StepperMode::OnePass,
+            rho_b: 0.5,
+        };
+        assert_eq!(m.name(), "genalpha-one-pass-rho0.5");
+        let m = Method::GenAlpha {
+            mode: StepperMode::Converged,
+            rho_b: 1.0,
+        };
+        assert_eq!(m.name(), "genalpha-converged-rho1");
+        assert_eq!(Method::Rk4.name(), "rk4");
+        assert_eq!(Method::Dop853.setting_kind(), "rtol");
+    }
 }

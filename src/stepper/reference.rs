@@ -31,7 +31,7 @@
 //! * The starting step size is chosen with Hairer's `HINIT` heuristic (the library's
 //!   default is a fixed `1e-4` in the caller's time unit).
 
-use russell_ode::{Method, OdeSolver, Params, Samples, System};
+use russell_ode::{Method, OdeSolver, Output, Params, Samples, System};
 use std::fmt;
 
 /// A first-order system y' = f(t, y) on flat f64 slices.
@@ -107,6 +107,9 @@ const NON_FINITE_RHS: &str = "non-finite right-hand side";
 /// Message `russell_ode` returns when an accepted state is not finite.
 const RUSSELL_NON_FINITE: &str = "an element of the vector is either infinite or NaN";
 
+/// A per-step observer of [`dop853_steps`]: `(t, y)` in, whether to go on out.
+type StepSink<'s> = &'s mut dyn FnMut(f64, &[f64]) -> bool;
+
 /// Carries the user's system through `russell_ode`'s `args` parameter.
 struct Bridge<'s, S> {
     /// The user's system.
@@ -117,6 +120,10 @@ struct Bridge<'s, S> {
     evaluations: usize,
     /// Physical time of the latest evaluation.
     last_t: f64,
+    /// Receives `(t, y)` after every accepted step ([`dop853_steps`]); `false` stops.
+    on_step: Option<StepSink<'s>>,
+    /// Whether `on_step` asked to stop.
+    stopped: bool,
 }
 
 impl<S: OdeSystem> Bridge<'_, S> {
@@ -285,6 +292,8 @@ fn dop853_streamed<S: OdeSystem, F: FnMut(usize, f64, &[f64])>(
         sign,
         evaluations: 0,
         last_t: t0,
+        on_step: None,
+        stopped: false,
     };
 
     let x0 = sign * t0;
@@ -431,6 +440,100 @@ pub fn dop853_each<S: OdeSystem>(
     sink: impl FnMut(usize, f64, &[f64]),
 ) -> Result<RefStats, RefError> {
     dop853_streamed(sys, t0, y0, times, rtol, atol, sink)
+}
+
+/// DOP853 from `t0` to `t1` without output stops, handing the state to `on_step(t, y)` at
+/// `t0` and after every accepted step (the solver's own step sequence, untouched by output
+/// requests). `on_step` returns whether to go on. Returns the final state and the work
+/// counters.
+///
+/// # Errors
+///
+/// As [`dop853`], and [`RefError::Solver`] ("stopped by the caller at t = …") when `on_step`
+/// returned `false`.
+pub fn dop853_steps<S: OdeSystem>(
+    sys: &mut S,
+    t0: f64,
+    y0: &[f64],
+    t1: f64,
+    rtol: f64,
+    atol: f64,
+    on_step: &mut dyn FnMut(f64, &[f64]) -> bool,
+) -> Result<(Vec<f64>, RefStats), RefError> {
+    let ndim = sys.dim();
+    check_dim(ndim, y0.len())?;
+    check_time("t0", t0)?;
+    check_time("t1", t1)?;
+    check_tolerances(rtol, atol)?;
+    check_state(t0, y0)?;
+    let sign = if t1 < t0 { -1.0 } else { 1.0 };
+    let (x0, x1) = (sign * t0, sign * t1);
+    if x1 <= x0 {
+        on_step(t0, y0);
+        return Ok((y0.to_vec(), RefStats::default()));
+    }
+    let mut bridge = Bridge {
+        sys,
+        sign,
+        evaluations: 0,
+        last_t: t0,
+        on_step: None,
+        stopped: false,
+    };
+    let h_ini = initial_step(&mut bridge, x0, y0, x1 - x0, rtol, atol)
+        .map_err(|t| RefError::NonFinite { t })?;
+    bridge.on_step = Some(on_step);
+    let mut params = Params::new(Method::DoPri8);
+    params
+        .set_tolerances(atol, rtol, None) // NB: absolute first, then relative
+        .map_err(|e| RefError::Solver(e.to_string()))?;
+    params.step.n_step_max = MAX_STEPS;
+    params.step.h_ini = h_ini.max(MIN_H_INI);
+    let system = System::new(ndim, |f, x, y, b: &mut Bridge<'_, S>| {
+        if b.eval(x, y.as_data(), f.as_mut_data()) {
+            Ok(())
+        } else {
+            Err(NON_FINITE_RHS)
+        }
+    });
+    let mut solver = OdeSolver::new(params, system).map_err(|e| RefError::Solver(e.to_string()))?;
+    let mut out = Output::new();
+    out.set_step_callback(|_, _, x, y, b: &mut Bridge<'_, S>| {
+        let t = b.sign * x;
+        let go_on = match b.on_step.as_mut() {
+            Some(f) => f(t, y.as_data()),
+            None => true,
+        };
+        b.stopped = !go_on;
+        b.last_t = t;
+        Ok(!go_on)
+    });
+    let (_, _, mut y, _, _) = Samples::simple_equation_constant();
+    {
+        let data = y.as_mut_data();
+        data.clear();
+        data.extend_from_slice(y0);
+    }
+    if let Err(e) = solver.solve(&mut y, x0, x1, None, &mut bridge, Some(&mut out)) {
+        return Err(if e == NON_FINITE_RHS || e == RUSSELL_NON_FINITE {
+            RefError::NonFinite { t: bridge.last_t }
+        } else {
+            RefError::Solver(format!("{e} (integrating from t = {t0:e} to t = {t1:e})"))
+        });
+    }
+    if bridge.stopped {
+        return Err(RefError::Solver(format!(
+            "stopped by the caller at t = {:e}",
+            bridge.last_t
+        )));
+    }
+    let st = solver.stats();
+    let stats = RefStats {
+        steps: st.n_accepted,
+        rejected: st.n_steps - st.n_accepted,
+        evaluations: bridge.evaluations,
+    };
+    Ok((y.as_data().clone(), stats))
 }
 
 /// Fixed-step classical RK4 with n steps of dt = (t1-t0)/n, no allocation inside the loop (preallocate k1..k4, tmp).
