@@ -158,25 +158,33 @@ def ladder(df: pl.DataFrame, scene: str, method: str, err_col: str) -> pl.DataFr
 
 
 def time_to_reach(cpu: np.ndarray, err: np.ndarray, level: float, interpolate: bool = True) -> float:
-    """CPU time at which a ladder (coarse → fine) first reaches ``err <= level``.
+    """CPU time at which a ladder (coarse → fine) reaches ``err <= level`` *and stays there*:
+    the first point from which every finer point is at or below the level (a ladder whose
+    error crosses the level by luck and rises again has not reached it yet).
 
     With ``interpolate`` the time is interpolated linearly in log(error) ×
-    log(CPU time) between the last point above the level and the first at or
-    below it; the first ladder point is taken as is (no extrapolation).
+    log(CPU time) between the last point above the level and that point; the first
+    ladder point is taken as is (no extrapolation).
     Returns NaN when the level is never reached.
     """
     cpu = np.asarray(cpu, dtype=float)
     err = np.asarray(err, dtype=float)
-    for i, (t, e) in enumerate(zip(cpu, err)):
-        if e <= level:
-            if not interpolate or i == 0:
-                return float(t)
-            t0, e0 = cpu[i - 1], err[i - 1]
-            if e <= 0 or e0 <= 0 or t <= 0 or t0 <= 0 or e0 == e:
-                return float(t)
-            frac = (math.log(level) - math.log(e0)) / (math.log(e) - math.log(e0))
-            return float(math.exp(math.log(t0) + frac * (math.log(t) - math.log(t0))))
-    return math.nan
+    below = err <= level
+    i = None
+    for k in range(len(err) - 1, -1, -1):
+        if not below[k]:
+            break
+        i = k
+    if i is None:
+        return math.nan
+    t, e = cpu[i], err[i]
+    if not interpolate or i == 0:
+        return float(t)
+    t0, e0 = cpu[i - 1], err[i - 1]
+    if e <= 0 or e0 <= 0 or t <= 0 or t0 <= 0 or e0 == e:
+        return float(t)
+    frac = (math.log(level) - math.log(e0)) / (math.log(e) - math.log(e0))
+    return float(math.exp(math.log(t0) + frac * (math.log(t) - math.log(t0))))
 
 
 def fastest_methods(
@@ -191,7 +199,7 @@ def fastest_methods(
     Columns: ``scene``, ``quantity``, ``error_kind`` (rel/abs), ``level``,
     ``method`` (null when no method reaches the level), ``cpu_time_s``
     (interpolated, see ``time_to_reach``), ``setting`` and ``setting_kind`` of the
-    first ladder point at or below the level, and ``others`` (the other methods'
+    first ladder point from which the error stays at or below the level, and ``others`` (the other methods'
     times, fastest first, as text).
     """
     rows = []
@@ -209,7 +217,8 @@ def fastest_methods(
                     err = lad.get_column(col).to_numpy()
                     t = time_to_reach(lad.get_column("cpu_time_s").to_numpy(), err, level, interpolate)
                     if not math.isnan(t):
-                        first = int(np.argmax(err <= level))
+                        above = np.nonzero(err > level)[0]
+                        first = int(above[-1] + 1) if len(above) else 0
                         setting = lad.get_column("setting")[first] if "setting" in lad.columns else None
                         skind = lad.get_column("setting_kind")[first] if "setting_kind" in lad.columns else None
                         reached.append((t, m, setting, skind))
@@ -240,7 +249,7 @@ def fastest_markdown(table: pl.DataFrame, interpolate: bool = True) -> str:
     lines = [
         "# Fastest method per error level",
         "",
-        "CPU time at which each method first reaches the error level"
+        "CPU time at which each method reaches the error level and stays at or below it on every finer setting"
         + (", interpolated log-log between ladder points" if interpolate else ", first ladder point at or below it")
         + "; — where no method reaches it.",
         "",
@@ -327,6 +336,10 @@ def plot_work_precision(df: pl.DataFrame, path, levels=DEFAULT_LEVELS, reference
         if q.startswith("slack_events"):
             ax.text(0.98, 0.02, "exact counts (error 0) not shown", transform=ax.transAxes,
                     ha="right", va="bottom", fontsize="x-small", color="0.4")
+        ok = sdf.filter(pl.col("status") == "ok") if "status" in sdf.columns else sdf
+        cpu = ok.filter(pl.col("cpu_time_s") > 0).get_column("cpu_time_s")
+        if cpu.len() > 0:  # the same time axis on every panel of a scene
+            ax.set_xlim(float(cpu.min()) / 1.3, float(cpu.max()) * 1.3)
         ax.set_xlabel("CPU time [s]")
         word = "relative" if ekind == "rel" else "absolute"
         ax.set_ylabel(f"{word} error in {q}")

@@ -20,6 +20,14 @@ def test_time_to_reach_interpolates_log_log():
     assert math.isnan(precision.time_to_reach(cpu, err, 1e-6))
 
 
+def test_time_to_reach_requires_staying_below():
+    # A lucky crossing at the second point does not count: the error rises again.
+    cpu, err = [1.0, 2.0, 4.0, 8.0], [1e-1, 1e-3, 1e-1, 1e-5]
+    assert precision.time_to_reach(cpu, err, 1e-2) == pytest.approx(4.0 * 2.0**0.25)
+    assert precision.time_to_reach(cpu, err, 1e-2, interpolate=False) == 8.0
+    assert math.isnan(precision.time_to_reach(cpu, [1e-1, 1e-3, 1e-1], 1e-2))
+
+
 def hand_table():
     """Two methods on one scene; answers worked out by hand:
 
