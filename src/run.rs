@@ -17,7 +17,7 @@ use crate::orbit::apsides;
 use crate::scene::spec::StepperMode;
 use crate::scene::{GravityChoice, Scene};
 use crate::stepper::Stepper;
-use crate::stepper::genalpha::{GenAlpha, StepFailure, Workspace};
+use crate::stepper::genalpha::{GenAlpha, StepFailure, StepInfo, Workspace};
 use crate::stepper::implicit::Implicit;
 
 /// How a run ended.
@@ -114,6 +114,11 @@ pub struct RunSummary {
     /// Largest rise of the algorithmic energy (see [`GenAlpha::algorithmic_energy`]) between
     /// two energy samples [J]; ≤ round-off when it never increases.
     pub algorithmic_energy_max_rise: f64,
+    /// Largest rise of the mechanical energy in a drag-free phase over the energy guard's scale
+    /// (internal energy at the phase start, at least the strain energy at the strain limit):
+    /// the quantity the `energy_growth` guard compares with `run.energy_growth_limit`; NaN when
+    /// energy is not observed.
+    pub energy_growth_max: f64,
     /// Largest |L − L₀|/|L₀| over the samples.
     pub angular_momentum_drift_rel: f64,
     /// Largest |L_z − L_z0|/|L₀| over the samples.
@@ -132,6 +137,12 @@ pub struct RunSummary {
     pub dt: f64,
     /// Ω = ω_max·dt with the scene's stiffness bound.
     pub omega_dt: f64,
+    /// Ω = ω_exact·dt with the true highest axial frequency of the taut chain at the design
+    /// strain ([`crate::stepper::spectrum`]); the Ω of the limits of NUMERICS §2.
+    pub omega_dt_exact: f64,
+    /// Failed steps restored and retaken with halved sub-steps (one per restoration; 0 when
+    /// `integrator.max_step_halvings = 0`).
+    pub step_retries: u64,
     /// Mean corrector passes per step.
     pub corrector_iterations_mean: f64,
     /// Most corrector passes in one step.
@@ -212,6 +223,79 @@ pub fn run_with<G: Gravity, A: Aero>(
     }
 }
 
+fn halvings_note(max_halvings: u32) -> String {
+    if max_halvings == 0 {
+        String::new()
+    } else {
+        format!(
+            " (also with the step cut into {} sub-steps)",
+            1u64 << max_halvings
+        )
+    }
+}
+
+/// One step of `dt` with the optional step-halving retry (`integrator.max_step_halvings`).
+///
+/// With `max_halvings = 0` this is exactly `stepper.step`. Otherwise the start-of-step state is
+/// saved in the workspace's retry buffers (no allocation); a step that fails with a non-finite
+/// state or a corrector that does not converge (the failures a smaller Ω can cure: the
+/// fixed-point iteration of the converged mode converges iff Ω < Ω_iter, NUMERICS §2, and
+/// Newton's basin grows as dt shrinks) is restored and retaken as 2 equal sub-steps; if any
+/// sub-step fails, the whole step is restored again and retaken as 4, … up to
+/// `2^max_halvings` sub-steps. Each restoration adds one to `retries`. The scheme is one-step,
+/// so sub-steps need no start-up; the step counter and time advance by one nominal step.
+/// Energy growth is not retried: it is a property of the trajectory, sampled every
+/// `run.energy_every` steps, not of one step. The returned info sums the corrector passes and
+/// drag work of the sub-steps.
+fn step_with_retry<S: Stepper>(
+    stepper: &S,
+    ws: &mut Workspace,
+    dt: f64,
+    max_halvings: u32,
+    retries: &mut u64,
+) -> Result<StepInfo, StepFailure> {
+    if max_halvings == 0 {
+        return stepper.step(ws);
+    }
+    ws.save_state();
+    let mut failure = match stepper.step(ws) {
+        Ok(info) => return Ok(info),
+        Err(e) => e,
+    };
+    for h in 1..=max_halvings {
+        ws.restore_state();
+        *retries += 1;
+        let parts = 1u64 << h;
+        let sub = dt / parts as f64;
+        let mut total = StepInfo {
+            iterations: 0,
+            inside: 0,
+            drag_work: 0.0,
+        };
+        let mut done = true;
+        for _ in 0..parts {
+            match stepper.step_dt(ws, sub) {
+                Ok(info) => {
+                    total.iterations += info.iterations;
+                    total.inside = total.inside.max(info.inside);
+                    total.drag_work += info.drag_work;
+                }
+                Err(e) => {
+                    failure = e;
+                    done = false;
+                    break;
+                }
+            }
+        }
+        if done {
+            ws.t = ws.saved_t + dt;
+            ws.step = ws.saved_step + 1;
+            return Ok(total);
+        }
+    }
+    Err(failure)
+}
+
 /// The observed step loop, generic over the stepper.
 fn drive<S: Stepper>(
     scene: &Scene,
@@ -252,6 +336,7 @@ fn drive<S: Stepper>(
     let mut status = Status::Ok;
     let mut detail = String::new();
     let mut iter_sum = 0u64;
+    let mut retries = 0u64;
     let mut iter_max = 0u64;
     let mut drag_work = 0.0;
     let mut min_probe_alt = planet.altitude(&ws.x[n - 1]);
@@ -267,6 +352,7 @@ fn drive<S: Stepper>(
     let mut guard_ref = energy_start;
     let mut guard_scale = stepper.internal_energy(ws).max(energy_floor);
     let mut drag_since_sample = false;
+    let mut growth_max = f64::NEG_INFINITY;
     let observe_energy = scene.energy_every > 0;
     let l_norm = l_start.norm();
 
@@ -281,24 +367,32 @@ fn drive<S: Stepper>(
     }
 
     while status == Status::Ok && ws.step < scene.steps {
-        let info = match stepper.step(ws) {
+        let info = match step_with_retry(
+            stepper,
+            ws,
+            scene.dt,
+            scene.max_step_halvings,
+            &mut retries,
+        ) {
             Ok(info) => info,
             Err(StepFailure::NonFinite) => {
                 status = Status::Diverged;
                 detail = format!(
-                    "non-finite state in step {} at t = {:.6} s",
+                    "non-finite state in step {} at t = {:.6} s{}",
                     ws.step + 1,
-                    ws.t
+                    ws.t,
+                    halvings_note(scene.max_step_halvings)
                 );
                 break;
             }
             Err(StepFailure::NotConverged { residual }) => {
                 status = Status::CorrectorFailed;
                 detail = format!(
-                    "corrector did not converge in {} iterations (relative change {residual:.3e}) in step {} at t = {:.6} s",
+                    "corrector did not converge in {} iterations (relative change {residual:.3e}) in step {} at t = {:.6} s{}",
                     scene.max_iterations,
                     ws.step + 1,
-                    ws.t
+                    ws.t,
+                    halvings_note(scene.max_step_halvings)
                 );
                 break;
             }
@@ -350,9 +444,11 @@ fn drive<S: Stepper>(
                 guard_ref = e;
                 guard_scale = stepper.internal_energy(ws).max(energy_floor);
                 drag_since_sample = false;
-            } else if scene.energy_growth_limit > 0.0
-                && e - guard_ref > scene.energy_growth_limit * guard_scale
-            {
+            } else if {
+                growth_max = growth_max.max((e - guard_ref) / guard_scale);
+                scene.energy_growth_limit > 0.0
+                    && e - guard_ref > scene.energy_growth_limit * guard_scale
+            } {
                 status = Status::EnergyGrowth;
                 detail = format!(
                     "energy rose by {:.3e} J (guard {:.3e} J) without drag, step {} at t = {t:.6} s",
@@ -421,6 +517,11 @@ fn drive<S: Stepper>(
         } else {
             f64::NAN
         },
+        energy_growth_max: if observe_energy && growth_max > f64::NEG_INFINITY {
+            growth_max
+        } else {
+            f64::NAN
+        },
         angular_momentum_drift_rel: if observe_energy { l_drift } else { f64::NAN },
         angular_momentum_z_drift_rel: if observe_energy { lz_drift } else { f64::NAN },
         drag_work,
@@ -434,6 +535,8 @@ fn drive<S: Stepper>(
         steps: ws.step,
         dt: scene.dt,
         omega_dt: scene.omega_max * scene.dt,
+        omega_dt_exact: scene.omega_exact * scene.dt,
+        step_retries: retries,
         corrector_iterations_mean: if ws.step > 0 {
             iter_sum as f64 / ws.step as f64
         } else {

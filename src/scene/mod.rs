@@ -86,8 +86,16 @@ pub struct Scene {
     pub dt: f64,
     /// Number of steps.
     pub steps: u64,
-    /// Upper bound on the highest axial angular frequency [rad/s] (NUMERICS §2).
+    /// Upper bound on the highest axial angular frequency [rad/s] (NUMERICS §2, Gershgorin).
     pub omega_max: f64,
+    /// The true highest axial angular frequency of the taut chain at the design strain
+    /// [rad/s] ([`crate::stepper::spectrum::chain_omega_max`]); ≤ `omega_max`.
+    pub omega_exact: f64,
+    /// Theoretical limit of Ω for the mode and ρ_b (NUMERICS §2): Ω_s (one-pass), Ω_iter
+    /// (converged); NaN for the implicit mode (no limit).
+    pub omega_limit: f64,
+    /// Bound of the step-halving retry (0 = off).
+    pub max_step_halvings: u32,
     /// Corrector tolerance.
     pub tolerance: f64,
     /// Corrector iteration cap.
@@ -234,10 +242,28 @@ impl Scene {
             })
             .fold(0.0f64, f64::max)
             .sqrt();
-        let dt_wanted = spec
-            .integrator
-            .dt_s
-            .unwrap_or(spec.integrator.dt_safety * std::f64::consts::SQRT_2 / omega_max);
+        // The true highest axial frequency (Sturm bisection on M^{-1/2} K M^{-1/2}).
+        let omega_exact = crate::stepper::spectrum::chain_omega_max(&masses, k);
+        let mode = spec.integrator.mode;
+        let rho_b = spec.integrator.rho_b;
+        let explicit_params = GenAlphaParams::midpoint(rho_b);
+        let omega_limit = match mode {
+            StepperMode::OnePass => explicit_params.one_pass_stability_limit(),
+            StepperMode::Converged => explicit_params.fixed_point_limit(),
+            StepperMode::Implicit => f64::NAN,
+        };
+        let dt_wanted = match (spec.integrator.dt_s, spec.integrator.dt_limit_multiple) {
+            (Some(dt), _) => dt,
+            (None, Some(q)) => {
+                // The implicit mode has no limit: q is a multiple of the one-pass limit Ω_s.
+                let lim = match mode {
+                    StepperMode::Implicit => explicit_params.one_pass_stability_limit(),
+                    _ => omega_limit,
+                };
+                q * lim / omega_exact
+            }
+            (None, None) => spec.integrator.dt_safety * std::f64::consts::SQRT_2 / omega_max,
+        };
         let steps = (duration / dt_wanted).ceil().max(1.0);
         if steps > 1e12 {
             return Err(SpecError::new(
@@ -259,14 +285,17 @@ impl Scene {
             masses,
             x0,
             v0,
-            mode: spec.integrator.mode,
-            params: match spec.integrator.mode {
+            mode,
+            params: match mode {
                 StepperMode::Implicit => GenAlphaParams::chung_hulbert(spec.integrator.rho_b),
                 _ => GenAlphaParams::midpoint(spec.integrator.rho_b),
             },
             dt,
             steps: steps as u64,
             omega_max,
+            omega_exact,
+            omega_limit,
+            max_step_halvings: spec.integrator.max_step_halvings,
             tolerance: spec.integrator.tolerance,
             max_iterations: spec.integrator.max_iterations,
             position_floor: spec.integrator.position_floor_m,

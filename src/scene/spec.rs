@@ -349,7 +349,16 @@ pub struct IntegratorSpec {
     #[serde(default = "default_rho_b")]
     pub rho_b: f64,
     /// Fixed step [s]; when absent the step is automatic (Eq. 9 with `dt_safety`).
+    /// Exclusive with `dt_limit_multiple`.
     pub dt_s: Option<f64>,
+    /// Step as a multiple q of the theoretical stability limit of NUMERICS §2 for the run's
+    /// mode and ρ_b: `dt = q·Ω_lim/ω_exact`, with `Ω_lim` = Ω_s(ρ_b) (one-pass), Ω_iter(ρ_b)
+    /// (converged, the fixed-point limit of the corrector) or — the implicit mode having no
+    /// limit — Ω_s(ρ_b), so that `q` reads "times the explicit one-pass limit"; `ω_exact` is the
+    /// true highest axial frequency of the taut chain at `dt_design_strain`
+    /// ([`crate::stepper::spectrum`]), not the Gershgorin bound. Exclusive with `dt_s`; when
+    /// neither is given the step is automatic.
+    pub dt_limit_multiple: Option<f64>,
     /// Safety factor c of the automatic step `dt = c·√2/ω_max`, 0 < c.
     #[serde(default = "default_safety")]
     pub dt_safety: f64,
@@ -365,6 +374,12 @@ pub struct IntegratorSpec {
     /// Floor of the convergence test's scale [m].
     #[serde(default = "default_floor")]
     pub position_floor_m: f64,
+    /// Step-halving retry: a step that fails (non-finite state or corrector not converged) is
+    /// restored and retaken as 2, then 4, … up to `2^max_step_halvings` equal sub-steps before
+    /// the run ends with the failure; 0 (the default) turns the retry off. Retries are counted
+    /// in the `step_retries` column.
+    #[serde(default)]
+    pub max_step_halvings: u32,
 }
 
 fn default_mode() -> StepperMode {
@@ -395,11 +410,13 @@ impl Default for IntegratorSpec {
             mode: default_mode(),
             rho_b: default_rho_b(),
             dt_s: None,
+            dt_limit_multiple: None,
             dt_safety: default_safety(),
             dt_design_strain: default_design_strain(),
             tolerance: default_tol(),
             max_iterations: default_max_iter(),
             position_floor_m: default_floor(),
+            max_step_halvings: 0,
         }
     }
 }
@@ -588,6 +605,22 @@ impl SceneSpec {
             ));
         }
         check::opt_positive("integrator.dt_s", i.dt_s)?;
+        check::opt_positive("integrator.dt_limit_multiple", i.dt_limit_multiple)?;
+        if let (Some(_), Some(q)) = (i.dt_s, i.dt_limit_multiple) {
+            return Err(SpecError::new(
+                "integrator.dt_limit_multiple",
+                q,
+                "absent when integrator.dt_s is given (integrator.dt_s and \
+                 integrator.dt_limit_multiple are exclusive: give at most one)",
+            ));
+        }
+        if i.max_step_halvings > 20 {
+            return Err(SpecError::new(
+                "integrator.max_step_halvings",
+                i.max_step_halvings,
+                "an integer from 0 to 20",
+            ));
+        }
         check::positive("integrator.dt_safety", i.dt_safety)?;
         check::non_negative("integrator.dt_design_strain", i.dt_design_strain)?;
         if !(i.tolerance > 0.0 && i.tolerance < 1.0) {

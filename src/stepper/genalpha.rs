@@ -56,6 +56,14 @@ pub struct Workspace {
     pub(crate) drag_live: bool,
     pub(crate) d0: Vec<V3>,
     pub(crate) eps1: Vec<f64>,
+    /// Start-of-step copy of `x, v, a, strain` for the step-halving retry (sized with the rest,
+    /// written only when the run driver asks for it, so the retry allocates nothing).
+    pub(crate) saved_x: Vec<V3>,
+    pub(crate) saved_v: Vec<V3>,
+    pub(crate) saved_a: Vec<V3>,
+    pub(crate) saved_strain: Vec<f64>,
+    pub(crate) saved_t: f64,
+    pub(crate) saved_step: u64,
     /// Block-tridiagonal buffers of the implicit mode (empty otherwise).
     pub(crate) implicit: crate::stepper::implicit::Scratch,
     /// Force-evaluation counters since [`GenAlpha::init`].
@@ -85,6 +93,9 @@ impl Workspace {
             &mut self.f_cons,
             &mut self.xm,
             &mut self.vm,
+            &mut self.saved_x,
+            &mut self.saved_v,
+            &mut self.saved_a,
         ] {
             b.clear();
             b.resize(nodes, z);
@@ -98,6 +109,30 @@ impl Workspace {
         self.eps1.resize(elements, 0.0);
         self.strain.clear();
         self.strain.resize(elements, 0.0);
+        self.saved_strain.clear();
+        self.saved_strain.resize(elements, 0.0);
+    }
+
+    /// Saves the start-of-step state (`x, v, a, strain, t, step`) into the retry buffers.
+    pub fn save_state(&mut self) {
+        self.saved_x.copy_from_slice(&self.x);
+        self.saved_v.copy_from_slice(&self.v);
+        self.saved_a.copy_from_slice(&self.a);
+        self.saved_strain.copy_from_slice(&self.strain);
+        self.saved_t = self.t;
+        self.saved_step = self.step;
+    }
+
+    /// Restores the state saved by [`Workspace::save_state`] (the force counters keep the
+    /// failed work; the drag samples are marked for clearing).
+    pub fn restore_state(&mut self) {
+        self.x.copy_from_slice(&self.saved_x);
+        self.v.copy_from_slice(&self.saved_v);
+        self.a.copy_from_slice(&self.saved_a);
+        self.strain.copy_from_slice(&self.saved_strain);
+        self.t = self.saved_t;
+        self.step = self.saved_step;
+        self.drag_live = true;
     }
 
     /// Sizes the implicit mode's buffers (called by its `init` only).
@@ -307,8 +342,11 @@ impl<G: Gravity, A: Aero> GenAlpha<'_, G, A> {
     /// `v* = v_n`, `a⁽⁰⁾ = a_n`. [`GenAlpha::step`] calls it first; it is public so that a bench
     /// can set up the state on which [`GenAlpha::evaluate_forces`] is timed.
     pub fn predict(&self, ws: &mut Workspace) {
+        self.predict_dt(ws, self.dt)
+    }
+
+    fn predict_dt(&self, ws: &mut Workspace, dt: f64) {
         let n = self.masses.len();
-        let dt = self.dt;
         for e in 0..n - 1 {
             ws.d0[e] = ws.x[e + 1] - ws.x[e];
         }
@@ -377,9 +415,14 @@ impl<G: Gravity, A: Aero> GenAlpha<'_, G, A> {
 
     /// Advances `ws` by one step of `dt`.
     pub fn step(&self, ws: &mut Workspace) -> Result<StepInfo, StepFailure> {
+        self.step_dt(ws, self.dt)
+    }
+
+    /// Advances `ws` by one step of the given `dt` (the run driver's step-halving retry takes
+    /// sub-steps of `self.dt / 2^h`; the scheme itself is one-step, so nothing else changes).
+    pub fn step_dt(&self, ws: &mut Workspace, dt: f64) -> Result<StepInfo, StepFailure> {
         let n = self.masses.len();
         let p = &self.params;
-        let dt = self.dt;
         let am = p.alpha_m;
         let u = Update {
             dt,
@@ -394,7 +437,7 @@ impl<G: Gravity, A: Aero> GenAlpha<'_, G, A> {
         };
 
         // Start-of-step element vectors and strains; predictor.
-        self.predict(ws);
+        self.predict_dt(ws, dt);
 
         let one_pass = self.mode == StepperMode::OnePass;
         if one_pass {

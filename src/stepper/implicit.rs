@@ -100,10 +100,14 @@ impl<G: Gravity, A: Aero> Implicit<'_, G, A> {
 
     /// Advances `ws` by one step.
     pub fn step(&self, ws: &mut Workspace) -> Result<StepInfo, StepFailure> {
+        self.step_dt(ws, self.base.dt)
+    }
+
+    /// Advances `ws` by one step of the given `dt` (used by the run driver's retry).
+    pub fn step_dt(&self, ws: &mut Workspace, dt: f64) -> Result<StepInfo, StepFailure> {
         let b = &self.base;
         let n = b.masses.len();
         let p: &GenAlphaParams = &b.params;
-        let dt = b.dt;
         let (am, af) = (p.alpha_m, p.alpha_f);
         let (one_am, one_af) = (1.0 - am, 1.0 - af);
         let c1 = dt * dt * (0.5 - p.beta);

@@ -6,6 +6,8 @@
 //!   allocation-free [`genalpha::Workspace`];
 //! - [`implicit`]: the implicit Newton mode (Chung–Hulbert parameters, block-tridiagonal
 //!   tangent solved in O(N));
+//! - [`spectrum`]: the exact highest axial frequency of the chain (Sturm bisection), against
+//!   which `integrator.dt_limit_multiple` sets the step;
 //! - [`ode`]: the same lumped-mass model as a first-order ODE, for the reference integrators;
 //! - [`reference`]: classical baselines (fixed-step RK4, adaptive DOP853) for validation and the
 //!   work-precision report.
@@ -15,6 +17,7 @@ pub mod implicit;
 pub mod ode;
 pub mod params;
 pub mod reference;
+pub mod spectrum;
 
 use crate::V3;
 use crate::forces::drag::Aero;
@@ -28,6 +31,8 @@ pub trait Stepper {
     fn init(&self, ws: &mut Workspace, x0: &[V3], v0: &[V3]);
     /// Advances one step.
     fn step(&self, ws: &mut Workspace) -> Result<StepInfo, StepFailure>;
+    /// Advances one step of the given size (sub-steps of the step-halving retry).
+    fn step_dt(&self, ws: &mut Workspace, dt: f64) -> Result<StepInfo, StepFailure>;
     /// Mechanical energy [J].
     fn energy(&self, ws: &Workspace) -> f64;
     /// The energy the scheme does not increase (equals [`Stepper::energy`] when there is none).
@@ -44,6 +49,9 @@ impl<G: Gravity, A: Aero> Stepper for GenAlpha<'_, G, A> {
     }
     fn step(&self, ws: &mut Workspace) -> Result<StepInfo, StepFailure> {
         GenAlpha::step(self, ws)
+    }
+    fn step_dt(&self, ws: &mut Workspace, dt: f64) -> Result<StepInfo, StepFailure> {
+        GenAlpha::step_dt(self, ws, dt)
     }
     fn energy(&self, ws: &Workspace) -> f64 {
         GenAlpha::energy(self, ws)
@@ -65,6 +73,9 @@ impl<G: Gravity, A: Aero> Stepper for Implicit<'_, G, A> {
     }
     fn step(&self, ws: &mut Workspace) -> Result<StepInfo, StepFailure> {
         Implicit::step(self, ws)
+    }
+    fn step_dt(&self, ws: &mut Workspace, dt: f64) -> Result<StepInfo, StepFailure> {
+        Implicit::step_dt(self, ws, dt)
     }
     fn energy(&self, ws: &Workspace) -> f64 {
         self.base.energy(ws)

@@ -335,6 +335,13 @@ pub static SUMMARY_COLUMNS: &[SummaryColumn] = &[
         |s| s.algorithmic_energy_max_rise
     ),
     col!(
+        "energy_growth_max",
+        F64,
+        "1",
+        "largest energy rise in a drag-free phase over the energy guard's scale (what run.energy_growth_limit bounds); NaN when energy is not observed",
+        |s| s.energy_growth_max
+    ),
+    col!(
         "angular_momentum_drift_rel",
         F64,
         "1",
@@ -379,6 +386,20 @@ pub static SUMMARY_COLUMNS: &[SummaryColumn] = &[
         "1",
         "omega_max * dt, omega_max the stiffness bound of NUMERICS section 2",
         |s| s.omega_dt
+    ),
+    col!(
+        "omega_dt_exact",
+        F64,
+        "1",
+        "omega_exact * dt, omega_exact the true highest axial frequency of the taut chain at the design strain (Sturm bisection; the Omega of the limits of NUMERICS section 2)",
+        |s| s.omega_dt_exact
+    ),
+    col!(
+        "step_retries",
+        U64,
+        "1",
+        "failed steps restored and retaken as halved sub-steps (integrator.max_step_halvings)",
+        |s| s.step_retries
     ),
     col!(
         "corrector_iterations_mean",
