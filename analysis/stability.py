@@ -7,8 +7,15 @@ Usage::
 Reads the campaign runs ``DIR/runs/*.parquet`` (see ``analysis.io.read_runs``)
 with columns
 
-    ``omega_dt`` (float64, Ω = ω_max·dt), ``rho_b`` (float64),
+    ``omega_dt_exact`` (float64, Ω = ω_exact·dt with the true highest axial
+    frequency of the taut chain; older tables without it fall back to
+    ``omega_dt``, the Gershgorin bound), ``rho_b`` (float64),
     ``mode`` (utf8: ``one-pass`` | ``converged`` | ``implicit``), ``status`` (utf8)
+
+and, when present, ``energy_growth_max`` and ``step_retries`` (reported per
+cell as ``energy_growth_max`` over the ok runs and ``step_retries`` summed).
+The map's Ω is always written to the column ``omega_dt`` of the output, with
+``omega_source`` naming the input column it came from.
 
 and writes
 
@@ -35,30 +42,41 @@ from . import theory
 from ._plotting import plt, save
 
 MODE_ORDER = ("one-pass", "converged", "implicit")
-REQUIRED = ("omega_dt", "rho_b", "mode", "status")
+REQUIRED = ("rho_b", "mode", "status")
+OMEGA_COLUMNS = ("omega_dt_exact", "omega_dt")
 _ROUND = 12  # decimals used to merge grid coordinates that differ by float noise
 
 
 def aggregate_stability(runs: pl.DataFrame) -> pl.DataFrame:
     """Aggregate runs to one row per (mode, omega_dt, rho_b)."""
-    missing = [c for c in REQUIRED if c not in runs.columns]
+    omega_col = next((c for c in OMEGA_COLUMNS if c in runs.columns), None)
+    missing = [c for c in REQUIRED if c not in runs.columns] + ([] if omega_col else ["omega_dt_exact"])
     if missing:
         raise KeyError(f"stability map needs columns {missing}")
+    ok = (pl.col("status").cast(pl.Utf8) == "ok").fill_null(False)
+    growth = (pl.col("energy_growth_max").cast(pl.Float64) if "energy_growth_max" in runs.columns
+              else pl.lit(float("nan")))
+    retries = (pl.col("step_retries").cast(pl.Int64) if "step_retries" in runs.columns else pl.lit(0))
     df = runs.select(
         pl.col("mode").cast(pl.Utf8),
-        pl.col("omega_dt").cast(pl.Float64).round(_ROUND),
+        pl.col(omega_col).cast(pl.Float64).round(_ROUND).alias("omega_dt"),
         pl.col("rho_b").cast(pl.Float64).round(_ROUND),
-        (pl.col("status").cast(pl.Utf8) == "ok").fill_null(False).alias("_ok"),
+        ok.alias("_ok"),
+        pl.when(ok).then(growth).otherwise(None).alias("_growth"),
+        retries.alias("_retries"),
     ).filter(pl.col("omega_dt").is_not_null() & pl.col("rho_b").is_not_null())
     agg = (
         df.group_by(["mode", "omega_dt", "rho_b"])
-        .agg(pl.len().cast(pl.Int64).alias("runs"), pl.col("_ok").sum().cast(pl.Int64).alias("ok_runs"))
+        .agg(pl.len().cast(pl.Int64).alias("runs"), pl.col("_ok").sum().cast(pl.Int64).alias("ok_runs"),
+             pl.col("_growth").max().alias("energy_growth_max"),
+             pl.col("_retries").sum().cast(pl.Int64).alias("step_retries"))
         .with_columns((pl.col("ok_runs") / pl.col("runs")).alias("stable_fraction"))
         .with_columns((pl.col("ok_runs") == pl.col("runs")).alias("stable"))
         .sort(["mode", "rho_b", "omega_dt"])
     )
     rho = agg.get_column("rho_b").to_numpy()
     return agg.with_columns(
+        pl.lit(omega_col).alias("omega_source"),
         pl.Series("omega_s", np.atleast_1d(theory.omega_one_pass(rho)).astype(float)),
         pl.Series("omega_b", np.atleast_1d(theory.omega_b(rho)).astype(float)),
         pl.Series("omega_iter", np.atleast_1d(theory.omega_iter(rho)).astype(float)),
@@ -87,7 +105,13 @@ def plot_stability(agg: pl.DataFrame, path) -> Path:
         part = agg.filter(pl.col("mode") == mode)
         frac = part.get_column("stable_fraction").to_numpy()
         x = part.get_column("omega_dt").to_numpy()
-        y = part.get_column("rho_b").to_numpy()
+        y = part.get_column("rho_b").to_numpy().copy()
+        # Cells at one ρ_b overlap (several scenes at nearly the same Ω): spread them
+        # vertically by ±0.04 in order of Ω so that every cell stays visible.
+        for r in np.unique(y):
+            idx = np.flatnonzero(y == r)
+            idx = idx[np.argsort(x[idx], kind="stable")]
+            y[idx] = r + 0.02 * ((np.arange(idx.size) % 5) - 2)
         stable, unstable = frac == 1.0, frac == 0.0
         mixed = ~(stable | unstable)
         ax.scatter(x[stable], y[stable], marker="o", s=36, color="tab:green", label="stable (all ok)")
@@ -96,9 +120,10 @@ def plot_stability(agg: pl.DataFrame, path) -> Path:
             ax.scatter(x[mixed], y[mixed], marker="s", s=36, color="tab:orange", label="mixed")
         for omega, color, ls, label in curves:
             ax.plot(omega, rho, color=color, linestyle=ls, linewidth=1.6, label=label)
-        ax.set_xlabel("Ω = ω_max·Δt [-]")
+        src = part.get_column("omega_source")[0] if "omega_source" in part.columns else "omega_dt"
+        ax.set_xlabel("Ω = ω(exact)·Δt [-]" if src == "omega_dt_exact" else "Ω = ω(max bound)·Δt [-]")
         ax.set_title(f"mode: {mode} ({part.height} cells)")
-        ax.set_xlim(0, max(om_max, 2.0) * 1.05)
+        ax.set_xlim(0, min(max(om_max, 2.0), 3.5) * 1.05)
         ax.grid(True, alpha=0.3)
     axes[0][0].set_ylabel("ρ_b (high-frequency spectral radius) [-]")
     handles, labels = axes[0][0].get_legend_handles_labels()
@@ -108,7 +133,7 @@ def plot_stability(agg: pl.DataFrame, path) -> Path:
                 handles.append(h)
                 labels.append(lab)
     fig.legend(handles, labels, loc="lower center", ncol=3, fontsize="small", bbox_to_anchor=(0.5, -0.08))
-    fig.suptitle("Stability map (stable = status ok) with theoretical limits")
+    fig.suptitle("Stability map (stable = status ok) with theoretical limits; cells spread ±0.04 in ρ_b")
     save(fig, path)
     return path
 

@@ -44,3 +44,26 @@ def test_aggregate_mixed_cell():
     first = agg.row(0, named=True)
     assert (first["runs"], first["ok_runs"], first["stable"]) == (3, 2, False)
     assert abs(first["stable_fraction"] - 2 / 3) < 1e-12
+
+
+def test_exact_omega_column_is_preferred():
+    runs = pl.DataFrame(
+        {
+            "omega_dt": [2.0, 2.0],
+            "omega_dt_exact": [1.5, 1.7],
+            "rho_b": [0.0, 0.0],
+            "mode": ["one-pass"] * 2,
+            "status": ["ok", "energy_growth"],
+            "energy_growth_max": [1e-6, 2.0],
+            "step_retries": [0, 3],
+        }
+    )
+    agg = stability.aggregate_stability(runs).sort("omega_dt")
+    assert agg.get_column("omega_dt").to_list() == [1.5, 1.7]
+    assert (agg.get_column("omega_source") == "omega_dt_exact").all()
+    first, second = agg.row(0, named=True), agg.row(1, named=True)
+    assert first["stable"] and not second["stable"]
+    # the energy bound is over the ok runs only; retries are summed
+    assert first["energy_growth_max"] == 1e-6 and second["energy_growth_max"] is None
+    assert (first["step_retries"], second["step_retries"]) == (0, 3)
+    assert first["omega_dt"] < first["omega_s"] < second["omega_dt"]
