@@ -1,0 +1,421 @@
+//! Issue 5: numerical stability on the stability campaign's cases (campaigns/stability.toml).
+//!
+//! Each test builds the campaign's scenes from its `[base_scene]` with the grid's overrides and
+//! runs them directly (no campaign machinery), so that what is asserted is the stepper and its
+//! guards. Measured numbers are in docs/stability.md; the assertions are what holds.
+
+use aerotether::problems::{self, scene_with};
+use aerotether::run::{RunSummary, Status, run_scene};
+use aerotether::scene::spec::StepperMode;
+use aerotether::scene::{Scene, SceneSpec, paths};
+use aerotether::stepper::genalpha::Workspace;
+use aerotether::stepper::params::GenAlphaParams;
+
+const CAMPAIGN: &str = include_str!("../campaigns/stability.toml");
+
+/// (segments, duration) and (diameter, spin) zips of the campaign.
+const SEGMENTS: [(i64, f64); 5] = [
+    (1, 100_000.0),
+    (6, 4500.0),
+    (24, 1100.0),
+    (96, 280.0),
+    (384, 70.0),
+];
+const DIAMETERS: [(f64, f64); 3] = [(0.0002, 0.0004407), (0.002, 0.003945), (0.01, 0.008819)];
+const RHOS: [f64; 5] = [0.0, 0.25, 0.5, 0.9, 1.0];
+
+#[derive(Debug, Clone, Copy)]
+struct Case {
+    segments: i64,
+    diameter: f64,
+    rho_b: f64,
+    mode: StepperMode,
+    /// `None`: the automatic step (dt_limit_multiple removed).
+    multiple: Option<f64>,
+}
+
+fn base() -> toml::Value {
+    let v: toml::Value = toml::from_str(CAMPAIGN).expect("campaign parses");
+    v.get("base_scene").expect("inline base scene").clone()
+}
+
+fn spec(c: &Case) -> SceneSpec {
+    let mut v = base();
+    let (_, duration) = SEGMENTS.iter().find(|s| s.0 == c.segments).unwrap();
+    let (_, spin) = DIAMETERS.iter().find(|d| d.0 == c.diameter).unwrap();
+    let set = |v: &mut toml::Value, k: &str, x: toml::Value| paths::set(v, k, x).unwrap();
+    set(&mut v, "tether.segments", toml::Value::Integer(c.segments));
+    set(&mut v, "run.duration_s", toml::Value::Float(*duration));
+    set(&mut v, "tether.diameter_m", toml::Value::Float(c.diameter));
+    set(
+        &mut v,
+        "orbit.spin_rate_rad_per_s",
+        toml::Value::Float(*spin),
+    );
+    set(&mut v, "integrator.rho_b", toml::Value::Float(c.rho_b));
+    set(
+        &mut v,
+        "integrator.mode",
+        toml::Value::String(c.mode.as_str().into()),
+    );
+    let integ = v
+        .get_mut("integrator")
+        .and_then(|t| t.as_table_mut())
+        .unwrap();
+    match c.multiple {
+        Some(q) => {
+            integ.insert("dt_limit_multiple".into(), toml::Value::Float(q));
+        }
+        None => {
+            integ.remove("dt_limit_multiple");
+        }
+    }
+    SceneSpec::from_toml_value(v).expect("valid scene")
+}
+
+fn run(c: &Case) -> RunSummary {
+    let scene = Scene::build(&spec(c)).unwrap();
+    run_scene(&scene, &mut Workspace::new()).summary
+}
+
+fn cases(modes: &[StepperMode], multiples: &[Option<f64>]) -> Vec<Case> {
+    let mut out = Vec::new();
+    for &(segments, _) in &SEGMENTS {
+        for &(diameter, _) in &DIAMETERS {
+            for &rho_b in &RHOS {
+                for &multiple in multiples {
+                    for &mode in modes {
+                        out.push(Case {
+                            segments,
+                            diameter,
+                            rho_b,
+                            mode,
+                            multiple,
+                        });
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn dt_limit_multiple_is_validated_and_sets_the_step_against_the_exact_frequency() {
+    // Exclusive with dt_s, with an error naming both keys.
+    let mut bad = problems::paper_aerobraking();
+    bad.integrator.dt_s = Some(0.1);
+    bad.integrator.dt_limit_multiple = Some(1.2);
+    let err = bad.validate().unwrap_err().to_string();
+    assert!(
+        err.contains("integrator.dt_limit_multiple") && err.contains("integrator.dt_s"),
+        "{err}"
+    );
+    let mut neg = problems::paper_aerobraking();
+    neg.integrator.dt_limit_multiple = Some(-1.0);
+    assert!(neg.validate().is_err());
+    let mut halv = problems::paper_aerobraking();
+    halv.integrator.max_step_halvings = 21;
+    assert!(
+        halv.validate()
+            .unwrap_err()
+            .to_string()
+            .contains("integrator.max_step_halvings")
+    );
+
+    // dt = q·Ω_lim/ω_exact (rounded down to a whole number of steps), ω_exact ≤ Gershgorin.
+    for (mode, segments) in [
+        (StepperMode::OnePass, 1),
+        (StepperMode::Converged, 2),
+        (StepperMode::Implicit, 96),
+        (StepperMode::OnePass, 384),
+    ] {
+        let c = Case {
+            segments: if segments == 2 { 6 } else { segments },
+            diameter: 0.0002,
+            rho_b: 0.5,
+            mode,
+            multiple: Some(1.2),
+        };
+        let scene = Scene::build(&spec(&c)).unwrap();
+        let p = GenAlphaParams::midpoint(0.5);
+        let lim = match mode {
+            StepperMode::Converged => p.fixed_point_limit(),
+            // The implicit mode has no limit: the multiple is of the one-pass limit.
+            _ => p.one_pass_stability_limit(),
+        };
+        let om = scene.omega_exact * scene.dt;
+        assert!(scene.omega_exact <= scene.omega_max * (1.0 + 1e-12));
+        assert!(
+            om <= 1.2 * lim * (1.0 + 1e-12) && om >= 1.2 * lim * (1.0 - 1.0 / scene.steps as f64),
+            "{mode:?}: Omega {om} vs {}",
+            1.2 * lim
+        );
+    }
+    // On the two-mass link the Gershgorin bound over-estimates ω: 0.0093 against the exact
+    // 0.0081 rad/s at 0.2 mm (the tether mass is lumped at the ends).
+    let one = Scene::build(&spec(&Case {
+        segments: 1,
+        diameter: 0.0002,
+        rho_b: 0.5,
+        mode: StepperMode::OnePass,
+        multiple: None,
+    }))
+    .unwrap();
+    let m = &one.masses;
+    let k = one.tether.stiffness_bound(0.003);
+    let exact = (k * (1.0 / m[0] + 1.0 / m[1])).sqrt();
+    assert!((one.omega_exact - exact).abs() < 1e-12 * exact);
+    assert!(one.omega_max > 1.1 * one.omega_exact);
+    // The automatic step is unchanged: dt_safety·√2/ω_max (Gershgorin).
+    let want = 0.9 * std::f64::consts::SQRT_2 / one.omega_max;
+    assert!(one.dt <= want && one.dt > want * (1.0 - 1.0 / one.steps as f64));
+}
+
+#[test]
+fn automatic_step_is_stable_on_every_stability_case() {
+    // (a) 5 segment counts × 3 diameters × 5 ρ_b × 2 modes at the automatic step
+    // (Ω_exact = 0.78…1.27), with the campaign's tight energy guard (1e-3). The converged mode
+    // is ok everywhere. The one-pass mode trips the tight guard on the 10 mm link at
+    // ρ_b ≥ 0.9 (8 cases, measured rise 1.02e-3…1.13e-3 of the internal energy): that link is
+    // 9x heavier than its end masses and goes slack at its ends, and the one-pass scheme is not
+    // energy-consistent through slack. Run 4x longer without the guard, the rise grows (to ~0.2)
+    // but stays finite and below the internal energy (the default guard's 1.0): a slack-driven
+    // energy error that grows sub-linearly in time (docs/stability.md), not an exponential
+    // instability.
+    let all = cases(&[StepperMode::OnePass, StepperMode::Converged], &[None]);
+    let mut bad = Vec::new();
+    for c in &all {
+        let s = run(c);
+        let limit = match c.mode {
+            StepperMode::Converged => GenAlphaParams::midpoint(c.rho_b).fixed_point_limit(),
+            _ => GenAlphaParams::midpoint(c.rho_b).one_pass_stability_limit(),
+        };
+        assert!(
+            s.omega_dt_exact < 0.83 * limit,
+            "{c:?}: {}",
+            s.omega_dt_exact
+        );
+        if s.status != Status::Ok {
+            bad.push((*c, s.status, s.energy_growth_max));
+        }
+    }
+    eprintln!("automatic step, not ok: {bad:?}");
+    for (c, status, growth) in &bad {
+        assert!(
+            c.mode == StepperMode::OnePass
+                && c.diameter == 0.01
+                && c.rho_b >= 0.9
+                && *status == Status::EnergyGrowth
+                && *growth < 2e-3,
+            "{c:?}: {status:?} {growth}"
+        );
+        let mut sp = spec(c);
+        sp.run.energy_growth_limit = 0.0;
+        sp.run.duration_s = sp.run.duration_s.map(|d| 4.0 * d);
+        let long = run_scene(&Scene::build(&sp).unwrap(), &mut Workspace::new()).summary;
+        eprintln!(
+            "{c:?} guard off, 4x duration: {} rise {:.3e}",
+            long.status.as_str(),
+            long.energy_growth_max
+        );
+        assert_eq!(long.status, Status::Ok);
+        assert!(
+            long.energy_end.is_finite() && long.energy_growth_max < 1.0,
+            "{}",
+            long.energy_growth_max
+        );
+    }
+    assert!(bad.len() <= 10, "{bad:?}");
+}
+
+#[test]
+fn stable_runs_have_bounded_energy_and_limits_are_detected() {
+    // (b) + (c): below and beyond the limit, both explicit modes, retries off.
+    let below = cases(
+        &[StepperMode::OnePass, StepperMode::Converged],
+        &[Some(0.5), Some(0.98)],
+    );
+    let beyond = cases(
+        &[StepperMode::OnePass, StepperMode::Converged],
+        &[Some(1.02), Some(1.1)],
+    );
+    let mut ok_below = 0;
+    let mut max_growth = f64::NEG_INFINITY;
+    for c in &below {
+        let s = run(c);
+        if s.status == Status::Ok {
+            ok_below += 1;
+            // Bounded energy: finite, never above the guard (1e-3 of the internal energy).
+            assert!(
+                s.energy_end.is_finite() && s.energy_growth_max <= 1e-3,
+                "{c:?}"
+            );
+            max_growth = max_growth.max(s.energy_growth_max);
+            if c.mode == StepperMode::Converged && c.rho_b == 1.0 {
+                // Exact conservation at ρ_b = 1 (NUMERICS §2): a stable run drifts < 1e-6.
+                assert!(s.energy_growth_max < 1e-6, "{c:?}: {}", s.energy_growth_max);
+            }
+        }
+    }
+    eprintln!(
+        "below the limit: {ok_below}/{} ok, largest energy rise {max_growth:.3e} of the internal energy",
+        below.len()
+    );
+    // Beyond the limit: never ok, except one measured case (N = 1, 10 mm, ρ_b = 0, q = 1.02
+    // one-pass), where the tension-only law bounds the growth: the link, taut at q < 1, goes
+    // slack thousands of times and loses energy (ρ_b = 0 damping), so no guard fires.
+    let mut ok_beyond = Vec::new();
+    for c in &beyond {
+        let s = run(c);
+        if s.status == Status::Ok {
+            ok_beyond.push((*c, s.slack_events, s.energy_growth_max));
+            assert!(
+                s.slack_events > 100,
+                "{c:?}: ok beyond the limit without slack"
+            );
+        }
+    }
+    eprintln!("beyond the limit, ok: {ok_beyond:?}");
+    assert!(ok_beyond.len() <= 1, "{ok_beyond:?}");
+    for (c, _, _) in &ok_beyond {
+        assert!(
+            c.segments == 1 && c.diameter == 0.01 && c.rho_b == 0.0,
+            "{c:?}"
+        );
+    }
+}
+
+#[test]
+fn default_guard_misses_saturated_instabilities_beyond_the_limit() {
+    // With the default guard (1.0 of the internal energy) the one-pass mode at q = 1.1 on the
+    // 2 mm link ends ok in some cases: the growth saturates when elements go slack. The
+    // signature is there: slack events in a link that is taut below the limit.
+    let mut saturated = 0;
+    for &(segments, _) in &SEGMENTS[1..4] {
+        for rho_b in [0.0, 0.25] {
+            let c = Case {
+                segments,
+                diameter: 0.002,
+                rho_b,
+                mode: StepperMode::OnePass,
+                multiple: Some(1.1),
+            };
+            let mut sp = spec(&c);
+            sp.run.energy_growth_limit = 1.0;
+            let s = run_scene(&Scene::build(&sp).unwrap(), &mut Workspace::new()).summary;
+            let taut = run(&Case {
+                multiple: Some(0.9),
+                ..c
+            });
+            eprintln!(
+                "q 1.1 default guard {segments} segs rho {rho_b}: {} growth {:.3e}, slack {} (q 0.9: {} slack {})",
+                s.status.as_str(),
+                s.energy_growth_max,
+                s.slack_events,
+                taut.status.as_str(),
+                taut.slack_events
+            );
+            if s.status == Status::Ok {
+                saturated += 1;
+                assert!(s.slack_events > 100 && taut.slack_events == 0);
+            }
+        }
+    }
+    assert!(saturated > 0, "no saturated case any more: update the doc");
+}
+
+#[test]
+fn step_halving_retry_rescues_the_converged_corrector() {
+    let c = Case {
+        segments: 6,
+        diameter: 0.002,
+        rho_b: 0.5,
+        mode: StepperMode::Converged,
+        multiple: Some(1.1),
+    };
+    let plain = run(&c);
+    assert_eq!(
+        plain.status,
+        Status::CorrectorFailed,
+        "{}",
+        plain.status_detail
+    );
+    assert_eq!(plain.step_retries, 0);
+    let mut sp = spec(&c);
+    sp.integrator.max_step_halvings = 2;
+    let s = run_scene(&Scene::build(&sp).unwrap(), &mut Workspace::new()).summary;
+    eprintln!(
+        "converged q 1.1 with 2 halvings: {} retries {} / {} steps, growth {:.3e}",
+        s.status.as_str(),
+        s.step_retries,
+        s.steps,
+        s.energy_growth_max
+    );
+    assert_eq!(s.status, Status::Ok, "{}", s.status_detail);
+    assert!(s.step_retries > 0 && s.step_retries <= s.steps * 2);
+    assert!(s.energy_growth_max < 1e-6);
+    // The one-pass instability does not fail a step: retries never fire, the guard ends it.
+    let mut sp = spec(&Case {
+        mode: StepperMode::OnePass,
+        ..c
+    });
+    sp.integrator.max_step_halvings = 2;
+    let s = run_scene(&Scene::build(&sp).unwrap(), &mut Workspace::new()).summary;
+    assert_eq!(s.status, Status::EnergyGrowth);
+    assert_eq!(s.step_retries, 0);
+    // With retries on and nothing failing, the run is identical to the plain one.
+    let c = Case {
+        multiple: Some(0.5),
+        ..c
+    };
+    let a = run(&c);
+    let mut sp = spec(&c);
+    sp.integrator.max_step_halvings = 3;
+    let b = run_scene(&Scene::build(&sp).unwrap(), &mut Workspace::new()).summary;
+    assert_eq!(b.step_retries, 0);
+    assert_eq!(a.energy_end.to_bits(), b.energy_end.to_bits());
+    assert_eq!(a.apoapse_end.to_bits(), b.apoapse_end.to_bits());
+}
+
+#[test]
+fn one_pass_on_the_aerobraking_tether_has_a_bounded_energy_error_not_an_instability() {
+    // Known finding: one-pass at the automatic step on the aerobraking tether (96 segments)
+    // ends energy_growth after the pass with the default guard. With the guard off over 2 and
+    // 4 times the scene's duration the run stays finite and the energy rise does not grow with
+    // time (a bounded, slack-driven energy error of the one-pass scheme, not an exponential
+    // instability), while its peak strain is far beyond the converged mode's.
+    let sp = |n: &str, duration: &str, guard: &str| {
+        scene_with(
+            problems::PAPER_AEROBRAKING,
+            &[
+                ("tether.segments", n),
+                ("integrator.mode", "\"one-pass\""),
+                ("run.duration_s", duration),
+                ("run.energy_growth_limit", guard),
+            ],
+        )
+    };
+    let go = |s: SceneSpec| run_scene(&Scene::build(&s).unwrap(), &mut Workspace::new()).summary;
+    let nominal = go(sp("96", "13968.0", "1.0"));
+    eprintln!(
+        "one-pass 96 segs default guard: {} ({}), growth {:.3}",
+        nominal.status.as_str(),
+        nominal.status_detail,
+        nominal.energy_growth_max
+    );
+    assert_eq!(nominal.status, Status::EnergyGrowth);
+    let g2 = go(sp("96", "27936.0", "0.0"));
+    let g4 = go(sp("96", "55872.0", "0.0"));
+    eprintln!(
+        "guard off: 2x growth {:.2} peak {:.3}; 4x growth {:.2} peak {:.3}",
+        g2.energy_growth_max, g2.peak_strain, g4.energy_growth_max, g4.peak_strain
+    );
+    for g in [&g2, &g4] {
+        assert_eq!(g.status, Status::Ok, "{}", g.status_detail);
+        assert!(g.energy_end.is_finite() && g.energy_growth_max < 100.0);
+    }
+    assert!(g4.energy_growth_max < 2.0 * g2.energy_growth_max);
+    // … and it is garbage as tether dynamics: strain far above the 3 % limit.
+    assert!(g4.peak_strain > 0.1);
+}
