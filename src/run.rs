@@ -4,8 +4,9 @@
 //! The force models are resolved here, once per run, into a monomorphised step loop
 //! (`run_with::<Gravity, Aero>`): a scene without atmosphere runs a loop that contains no
 //! density or drag code at all. Failures (non-finite state, corrector non-convergence, a node
-//! below the surface, energy growth without drag) end the run with a status, the time and the
-//! step where they happened; they never panic.
+//! below the surface, energy growth without drag, optionally a strain runaway) end the run with
+//! a status, the time and the step where they happened; they never panic. Optionally a failed
+//! step is retried with halved sub-steps ([`step_with_retry`]).
 
 use std::time::Instant;
 
@@ -411,6 +412,14 @@ fn drive<S: Stepper>(
         let pass_now = !last_inside.is_nan() && t - last_inside <= scene.post_pass_time;
         strain.observe(t, scene.dt, &ws.strain, pass_prev, pass_now);
         pass_prev = pass_now;
+        if scene.strain_runaway_limit > 0.0 && strain.peak.value > scene.strain_runaway_limit {
+            status = Status::Diverged;
+            detail = format!(
+                "strain runaway: element {} at Green strain {:.3e} (guard {}) in step {} at t = {t:.6} s",
+                strain.peak.element, strain.peak.value, scene.strain_runaway_limit, ws.step
+            );
+            break;
+        }
 
         let probe_alt = planet.altitude(&ws.x[n - 1]);
         min_probe_alt = min_probe_alt.min(probe_alt);

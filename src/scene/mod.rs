@@ -110,6 +110,8 @@ pub struct Scene {
     pub energy_growth_limit: f64,
     /// Steps between energy evaluations.
     pub energy_every: u32,
+    /// Strain-runaway guard (Green strain; ≤ 0 disables it).
+    pub strain_runaway_limit: f64,
     /// Time-series sampling interval in steps (0 = none).
     pub timeseries_every: u32,
     /// Initial osculating period of the centre of mass [s].
@@ -303,6 +305,7 @@ impl Scene {
             post_pass_time: spec.run.post_pass_time_s,
             energy_growth_limit: spec.run.energy_growth_limit,
             energy_every: spec.run.energy_every,
+            strain_runaway_limit: spec.run.strain_runaway_limit,
             timeseries_every: spec.output.timeseries_every,
             period,
         })

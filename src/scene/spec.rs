@@ -440,6 +440,12 @@ pub struct RunSpec {
     /// Steps between energy evaluations (energy observer and guard); 0 turns both off.
     #[serde(default = "default_energy_every")]
     pub energy_every: u32,
+    /// Guard: a Green strain above this ends the run (`diverged`, "strain runaway"): an
+    /// instability that the tension-only law saturates (elements go slack, so energy may stay
+    /// bounded) still drives strains far beyond anything physical. ≤ 0 (the default) disables
+    /// it; the stability campaigns use 1.0 (33x the 3 % strain limit).
+    #[serde(default)]
+    pub strain_runaway_limit: f64,
 }
 
 fn default_energy_guard() -> f64 {
@@ -660,6 +666,7 @@ impl SceneSpec {
         }
         check::non_negative("run.post_pass_time_s", r.post_pass_time_s)?;
         check::finite("run.energy_growth_limit", r.energy_growth_limit)?;
+        check::finite("run.strain_runaway_limit", r.strain_runaway_limit)?;
         Ok(())
     }
 
