@@ -449,15 +449,18 @@ fn drive<S: Stepper>(
                 detail = format!("non-finite energy in step {} at t = {t:.6} s", ws.step);
                 break;
             }
+            let drag_free = !drag_since_sample;
             if drag_since_sample {
                 guard_ref = e;
                 guard_scale = stepper.internal_energy(ws).max(energy_floor);
                 drag_since_sample = false;
-            } else if {
+            } else {
                 growth_max = growth_max.max((e - guard_ref) / guard_scale);
-                scene.energy_growth_limit > 0.0
-                    && e - guard_ref > scene.energy_growth_limit * guard_scale
-            } {
+            }
+            if drag_free
+                && scene.energy_growth_limit > 0.0
+                && e - guard_ref > scene.energy_growth_limit * guard_scale
+            {
                 status = Status::EnergyGrowth;
                 detail = format!(
                     "energy rose by {:.3e} J (guard {:.3e} J) without drag, step {} at t = {t:.6} s",

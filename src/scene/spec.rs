@@ -377,7 +377,10 @@ pub struct IntegratorSpec {
     /// Step-halving retry: a step that fails (non-finite state or corrector not converged) is
     /// restored and retaken as 2, then 4, … up to `2^max_step_halvings` equal sub-steps before
     /// the run ends with the failure; 0 (the default) turns the retry off. Retries are counted
-    /// in the `step_retries` column.
+    /// in the `step_retries` column. The converged corrector's fixed point converges only for
+    /// Ω < Ω_iter (NUMERICS §2, rate (Ω/Ω_iter)²), so a halved step is what rescues it; the
+    /// one-pass scheme never fails a step when Ω > Ω_s (NUMERICS §2), it grows, and is left to
+    /// the energy guard.
     #[serde(default)]
     pub max_step_halvings: u32,
 }
