@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Ours against SciPy's solve_ivp on the identical lumped-mass model, at matched accuracy.
+"""Ours against SciPy's solve_ivp and Exudyn on the identical lumped-mass model, at matched accuracy.
 
 One invocation runs, for `paper_benchmark` (1 orbit) and the 6-segment aerobraking tether
 without air (3.88 h):
@@ -8,8 +8,15 @@ without air (3.88 h):
     the run's own `wall_time`, the summary column), converged and one-pass, on a dt ladder;
   - SciPy RK45, DOP853, LSODA and Radau (analytic sparse Jacobian) on a numpy-vectorised
     right-hand side, on an rtol ladder;
+  - Exudyn's generalized-alpha (spectral radius 0.9 = our rho_b) on mass points joined by
+    tension-only spring-dampers with gravity as a user function (exudyn_peer.py: `sym`, symbolic
+    user functions evaluated in C++; `py`, Python user functions), on a constant-step ladder
+    h = f x our automatic step; plus `native*`, Exudyn's built-in items (linear spring,
+    point-mass gravity: another model) at the `sym` rung's step count, as Exudyn's floor;
 and, for each method, takes the cheapest setting whose final-position error (max over nodes,
-relative to the tether length) is at most TARGET, then prints the time ratios to ours.
+relative to the tether length) is at most TARGET, then prints the time ratios to ours
+(medians of --reps runs at the chosen rung for ours and Exudyn; one run for SciPy). The load
+average is printed at the start and after each scene: the machine may be shared.
 
 The model (NUMERICS §4-5 and the scene builder): node masses from the scene (node 0 orbiter,
 node N probe), tension-only Green-strain elements f = (E A/l0) max(eps, 0) d with
@@ -18,10 +25,11 @@ constants are read from the scene by the example binary, so both sides integrate
 initial value problem.
 
   pip install -r benches/peers/requirements.txt
-  python3 benches/peers/compare.py [--target 1e-3] [--quick]
+  python3 benches/peers/compare.py [--target 1e-3] [--quick] [--peers scipy,exudyn] [--reps 5]
 """
 import argparse
 import json
+import math
 import os
 import subprocess
 import sys
@@ -173,15 +181,112 @@ def err_of(x, ref, length):
     return np.abs(np.asarray(x).reshape(-1, 3) - ref).max() / length
 
 
+def median(xs):
+    return float(np.median(xs))
+
+
+def ours_ladder(file, sets, d, model, ref, target, reps):
+    """Cheapest dt rung of each of our modes reaching the target; its wall time is the median
+    (and the minimum) of `reps` runs at that rung."""
+    rows = []
+    for mode in ("converged", "one-pass"):
+        best = None
+        for f in (1.4, 1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125):
+            extra = [f'integrator.mode="{mode}"', f"integrator.dt_s={d['dt'] * f!r}"]
+            try:
+                r = ours(file, sets, extra)
+            except subprocess.CalledProcessError:
+                continue
+            if r["status"] != "ok":
+                continue
+            e = err_of(r["x_final"], ref, model.length)
+            if e <= target:
+                walls = [r["wall_time_s"]] + [ours(file, sets, extra)["wall_time_s"] for _ in range(reps - 1)]
+                best = (f"dt = {f:g} x auto ({d['dt'] * f:.3g} s)", median(walls), e, min(walls))
+                break
+        rows.append((f"ours {mode}", best))
+    return rows
+
+
+def exudyn_ladder(d, model, ref, target, reps, quick):
+    """Exudyn generalized-alpha at constant step h = f x our automatic step, for each
+    formulation (exudyn_peer.VARIANTS); the cheapest rung reaching the target, median of reps."""
+    import exudyn_peer as ex
+
+    rows, sym_steps = [], None
+    for variant in ex.VARIANTS:
+        best, tried = None, []
+        for f in (1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125):
+            steps = math.ceil(d["duration"] / (d["dt"] * f))
+            try:
+                x, wall, info = ex.run(d, variant, steps)
+            except Exception as err:  # Newton failure or a solver error: next rung
+                tried.append(f"{f:g}: {type(err).__name__}")
+                continue
+            e = err_of(x, ref, model.length)
+            tried.append(f"{f:g}: {e:.1e}")
+            if e <= target:
+                walls = [wall] + [ex.run(d, variant, steps)[1] for _ in range(reps - 1)]
+                nit = info.get("newton_iterations")
+                per = f", {nit / steps:.1f} Newton it/step" if nit else ""
+                best = (f"h = {f:g} x our auto ({steps} steps{per})", median(walls), e, min(walls))
+                break
+            if quick and wall > 60:
+                break
+        print(f"   exudyn {variant}: error/L per step factor: {'; '.join(tried)}")
+        rows.append((f"exudyn {variant}", best))
+        if variant == "sym" and best is not None:
+            sym_steps = steps
+    if sym_steps:  # Exudyn's per-step floor: built-in items, another model (linear spring, no J2)
+        runs = [ex.run(d, "native", sym_steps) for _ in range(reps)]
+        walls = [r[1] for r in runs]
+        e = err_of(runs[0][0], ref, model.length)
+        rows.append(("exudyn native*", (f"floor*: {sym_steps} steps, linear spring, no J2", median(walls), e, min(walls))))
+    return rows
+
+
+def scipy_ladder(model, ref, target, quick):
+    rows = []
+    ladder = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11]
+    for method in ["RK45", "DOP853", "LSODA", "Radau"]:
+        best = None
+        for rtol in ladder:
+            if quick and method in ("Radau", "RK45") and rtol < 1e-8:
+                break
+            x, wall, evals = scipy_run(model, method, rtol)
+            if x is None:
+                continue
+            e = err_of(x, ref, model.length)
+            if e <= target:
+                best = (f"rtol {rtol:g} ({evals} rhs calls)", wall, e, wall)
+                break
+        rows.append((f"scipy {method}", best))
+    return rows
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--target", type=float, default=1e-3, help="final-position error / tether length")
     ap.add_argument("--quick", action="store_true", help="skip the slowest SciPy settings")
+    ap.add_argument("--peers", default="scipy,exudyn", help="comma list of: scipy, exudyn")
+    ap.add_argument("--reps", type=int, default=5, help="runs at the chosen rung (ours, Exudyn); median")
     args = ap.parse_args()
+    peers = set(args.peers.split(","))
     subprocess.run(["cargo", "build", "--release", "--quiet", "--example", "peer_state"], cwd=ROOT, check=True)
     cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
     print(f"machine: {cpu}, {os.cpu_count()} cores; numpy {np.__version__}, scipy {scipy.__version__}")
-    print(f"accuracy target: max final-position error <= {args.target:g} x tether length\n")
+    if "exudyn" in peers:
+        sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+        import exudyn_peer
+
+        if exudyn_peer.exu is None:
+            print("exudyn: not installed (pip install exudyn); skipped")
+            peers.discard("exudyn")
+        else:
+            print(f"exudyn {exudyn_peer.VERSION}")
+    print(f"accuracy target: max final-position error <= {args.target:g} x tether length; "
+          f"ours and Exudyn: median of {args.reps} runs at the cheapest rung reaching it")
+    print(f"load average at start: {' '.join(f'{l:.2f}' for l in os.getloadavg())}\n")
     summary = []
     for name, (file, sets) in SCENES.items():
         d = ours(file, sets, run=False)
@@ -194,50 +299,30 @@ def main():
         print(f"== {name}: {model.n} nodes, {model.T:.0f} s, tether {model.length / 1e3:.0f} km")
         print(f"   reference DOP853 rtol 1e-13 ({t_ref:.1f} s); ours converged at dt/8 differs by "
               f"{err_of(fine['x_final'], ref, model.length):.1e} x length")
-        rows = []
-        for mode in ("converged", "one-pass"):
-            best = None
-            for f in (1.4, 1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125):
-                extra = [f'integrator.mode="{mode}"', f"integrator.dt_s={d['dt'] * f!r}"]
-                try:
-                    r = min((ours(file, sets, extra) for _ in range(3)), key=lambda r: r["wall_time_s"])
-                except subprocess.CalledProcessError:
-                    continue
-                if r["status"] != "ok":
-                    continue
-                e = err_of(r["x_final"], ref, model.length)
-                if e <= args.target:
-                    best = (f"dt = {f:g} x auto ({d['dt'] * f:.3g} s)", r["wall_time_s"], e)
-                    break
-            rows.append((f"ours {mode}", best))
-        methods = ["RK45", "DOP853", "LSODA", "Radau"]
-        ladder = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11]
-        for method in methods:
-            best = None
-            for rtol in ladder:
-                if args.quick and method in ("Radau", "RK45") and rtol < 1e-8:
-                    break
-                x, wall, evals = scipy_run(model, method, rtol)
-                if x is None:
-                    continue
-                e = err_of(x, ref, model.length)
-                if e <= args.target:
-                    best = (f"rtol {rtol:g} ({evals} rhs calls)", wall, e)
-                    break
-            rows.append((f"scipy {method}", best))
+        rows = ours_ladder(file, sets, d, model, ref, args.target, args.reps)
+        if "exudyn" in peers:
+            rows += exudyn_ladder(d, model, ref, args.target, args.reps, args.quick)
+        if "scipy" in peers:
+            rows += scipy_ladder(model, ref, args.target, args.quick)
         t_ours = min(b[1] for n_, b in rows if n_.startswith("ours") and b)
-        print(f"   {'method':18s} {'setting':38s} {'error/L':>9s} {'wall s':>10s} {'x ours':>9s}")
+        m_ours = min(b[3] for n_, b in rows if n_.startswith("ours") and b)
+        print(f"   {'method':18s} {'setting':52s} {'error/L':>8s} {'median s':>9s} {'min s':>9s} "
+              f"{'x ours':>8s} {'x (min)':>8s}")
         for label, b in rows:
             if b is None:
-                print(f"   {label:18s} {'did not reach the target on the ladder':38s}")
+                print(f"   {label:18s} {'did not reach the target on the ladder':52s}")
                 continue
-            print(f"   {label:18s} {b[0]:38s} {b[2]:9.1e} {b[1]:10.4f} {b[1] / t_ours:9.0f}")
-            summary.append((name, label, b[1] / t_ours))
-        print()
-    print("ratios (peer wall time / our fastest mode at the same accuracy):")
-    for name, label, ratio in summary:
+            print(f"   {label:18s} {b[0]:52s} {b[2]:8.1e} {b[1]:9.4f} {b[3]:9.4f} {b[1] / t_ours:8.1f} "
+                  f"{b[3] / m_ours:8.1f}")
+            summary.append((name, label, b[1] / t_ours, b[3] / m_ours))
+        print(f"   load average now: {' '.join(f'{l:.2f}' for l in os.getloadavg())}\n")
+    print("ratios (peer wall time / our fastest mode's at the same accuracy, of the medians and of the")
+    print("        minima: on a loaded machine the minima are the better estimate of an idle one;")
+    print("        * = not the same model, Exudyn's per-step floor at the step count its model needs):")
+    print(f"   {'scene':36s} {'peer':16s} {'medians':>9s} {'minima':>9s}")
+    for name, label, ratio, rmin in summary:
         if not label.startswith("ours"):
-            print(f"   {name:36s} {label:14s} {ratio:8.0f}x")
+            print(f"   {name:36s} {label:16s} {ratio:8.1f}x {rmin:8.1f}x")
 
 
 if __name__ == "__main__":
