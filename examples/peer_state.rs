@@ -3,11 +3,32 @@
 //!
 //! `peer_state SCENE.toml [path=value ...]` prints masses, initial state, element constants,
 //! gravity constants, step and duration; with `--run` it also runs the scene (the same
-//! `run_scene` as `aerotether run`) and adds the final positions and the run's wall time.
+//! `run_scene` as `aerotether run`) and adds the final positions, the run's wall time and the
+//! CPU time of the thread that ran it (`CLOCK_THREAD_CPUTIME_ID`: on a machine shared with other
+//! jobs it counts only the time this run was on a core, unlike the wall time).
 use aerotether::problems::scene_with;
 use aerotether::run::run_scene;
 use aerotether::scene::{GravityChoice, Scene};
 use aerotether::stepper::genalpha::Workspace;
+
+/// CPU time of the calling thread [s] (Linux `clock_gettime(CLOCK_THREAD_CPUTIME_ID)`, through
+/// the C library std already links).
+fn thread_cpu_time() -> f64 {
+    #[repr(C)]
+    struct Timespec {
+        tv_sec: i64,
+        tv_nsec: i64,
+    }
+    unsafe extern "C" {
+        fn clock_gettime(clock: i32, ts: *mut Timespec) -> i32;
+    }
+    const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
+    let mut ts = Timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `ts` is a valid, writable timespec; the clock id is Linux's.
+    let rc = unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    assert_eq!(rc, 0, "clock_gettime");
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -46,10 +67,13 @@ fn main() {
     });
     if run {
         let mut ws = Workspace::new();
+        let cpu0 = thread_cpu_time();
         let r = run_scene(&scene, &mut ws);
+        let cpu = thread_cpu_time() - cpu0;
         out["status"] = r.summary.status.as_str().into();
         out["x_final"] = flat(&ws.x).into();
         out["wall_time_s"] = r.summary.wall_time.into();
+        out["cpu_time_s"] = cpu.into();
         out["mean_passes"] = r.summary.corrector_iterations_mean.into();
     }
     println!("{out}");

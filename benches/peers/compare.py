@@ -15,8 +15,11 @@ without air (3.88 h):
     point-mass gravity: another model) at the `sym` rung's step count, as Exudyn's floor;
 and, for each method, takes the cheapest setting whose final-position error (max over nodes,
 relative to the tether length) is at most TARGET, then prints the time ratios to ours
-(medians of --reps runs at the chosen rung for ours and Exudyn; one run for SciPy). The load
-average is printed at the start and after each scene: the machine may be shared.
+(medians of --reps runs at the chosen rung for ours and Exudyn; one run for SciPy), of the
+wall times and of the CPU times (ours: the running thread's CLOCK_THREAD_CPUTIME_ID around
+run_scene; peers: time.process_time around the solve). The load average is printed at the
+start and after each scene: on a shared machine a second-long peer run is preempted far more
+than our millisecond one, which inflates the wall ratios; the CPU ratios are not.
 
 The model (NUMERICS §4-5 and the scene builder): node masses from the scene (node 0 orbiter,
 node N probe), tension-only Green-strain elements f = (E A/l0) max(eps, 0) d with
@@ -169,12 +172,12 @@ def scipy_run(model, method, rtol):
     kw = {"jac": model.jac} if method in ("Radau", "BDF", "LSODA") else {}
     if method == "LSODA":
         kw = {}  # LSODA takes a dense Jacobian only; let it difference its own
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     sol = solve_ivp(model.rhs, (0.0, model.T), model.y0, method=method, rtol=rtol, atol=atol, **kw)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     if not sol.success:
-        return None, wall, model.evals
-    return sol.y[: 3 * model.n, -1].reshape(-1, 3), wall, model.evals
+        return None, wall, model.evals, cpu
+    return sol.y[: 3 * model.n, -1].reshape(-1, 3), wall, model.evals, cpu
 
 
 def err_of(x, ref, length):
@@ -201,8 +204,9 @@ def ours_ladder(file, sets, d, model, ref, target, reps):
                 continue
             e = err_of(r["x_final"], ref, model.length)
             if e <= target:
-                walls = [r["wall_time_s"]] + [ours(file, sets, extra)["wall_time_s"] for _ in range(reps - 1)]
-                best = (f"dt = {f:g} x auto ({d['dt'] * f:.3g} s)", median(walls), e, min(walls))
+                rs = [r] + [ours(file, sets, extra) for _ in range(reps - 1)]
+                best = (f"dt = {f:g} x auto ({d['dt'] * f:.3g} s)", median([q["wall_time_s"] for q in rs]), e,
+                        median([q["cpu_time_s"] for q in rs]))
                 break
         rows.append((f"ours {mode}", best))
     return rows
@@ -226,10 +230,11 @@ def exudyn_ladder(d, model, ref, target, reps, quick):
             e = err_of(x, ref, model.length)
             tried.append(f"{f:g}: {e:.1e}")
             if e <= target:
-                walls = [wall] + [ex.run(d, variant, steps)[1] for _ in range(reps - 1)]
+                rs = [(x, wall, info)] + [ex.run(d, variant, steps) for _ in range(reps - 1)]
                 nit = info.get("newton_iterations")
-                per = f", {nit / steps:.1f} Newton it/step" if nit else ""
-                best = (f"h = {f:g} x our auto ({steps} steps{per})", median(walls), e, min(walls))
+                per = f", {nit / steps:.1f} it/step" if nit else ""
+                best = (f"h = {f:g} x our auto ({steps} steps{per})", median([q[1] for q in rs]), e,
+                        median([q[2]["cpu_s"] for q in rs]))
                 break
             if quick and wall > 60:
                 break
@@ -239,9 +244,9 @@ def exudyn_ladder(d, model, ref, target, reps, quick):
             sym_steps = steps
     if sym_steps:  # Exudyn's per-step floor: built-in items, another model (linear spring, no J2)
         runs = [ex.run(d, "native", sym_steps) for _ in range(reps)]
-        walls = [r[1] for r in runs]
         e = err_of(runs[0][0], ref, model.length)
-        rows.append(("exudyn native*", (f"floor*: {sym_steps} steps, linear spring, no J2", median(walls), e, min(walls))))
+        rows.append(("exudyn native*", (f"floor*: {sym_steps} steps, linear spring, no J2",
+                                         median([r[1] for r in runs]), e, median([r[2]["cpu_s"] for r in runs]))))
     return rows
 
 
@@ -253,12 +258,12 @@ def scipy_ladder(model, ref, target, quick):
         for rtol in ladder:
             if quick and method in ("Radau", "RK45") and rtol < 1e-8:
                 break
-            x, wall, evals = scipy_run(model, method, rtol)
+            x, wall, evals, cpu = scipy_run(model, method, rtol)
             if x is None:
                 continue
             e = err_of(x, ref, model.length)
             if e <= target:
-                best = (f"rtol {rtol:g} ({evals} rhs calls)", wall, e, wall)
+                best = (f"rtol {rtol:g} ({evals} rhs calls)", wall, e, cpu)
                 break
         rows.append((f"scipy {method}", best))
     return rows
@@ -270,6 +275,7 @@ def main():
     ap.add_argument("--quick", action="store_true", help="skip the slowest SciPy settings")
     ap.add_argument("--peers", default="scipy,exudyn", help="comma list of: scipy, exudyn")
     ap.add_argument("--reps", type=int, default=5, help="runs at the chosen rung (ours, Exudyn); median")
+    ap.add_argument("--ref-cache", help="directory to keep the references in between invocations")
     args = ap.parse_args()
     peers = set(args.peers.split(","))
     subprocess.run(["cargo", "build", "--release", "--quiet", "--example", "peer_state"], cwd=ROOT, check=True)
@@ -285,7 +291,8 @@ def main():
         else:
             print(f"exudyn {exudyn_peer.VERSION}")
     print(f"accuracy target: max final-position error <= {args.target:g} x tether length; "
-          f"ours and Exudyn: median of {args.reps} runs at the cheapest rung reaching it")
+          f"ours and Exudyn: median of {args.reps} runs at the cheapest rung reaching it "
+          f"(wall and CPU time of the run; one run for SciPy)")
     print(f"load average at start: {' '.join(f'{l:.2f}' for l in os.getloadavg())}\n")
     summary = []
     for name, (file, sets) in SCENES.items():
@@ -293,7 +300,14 @@ def main():
         model = Model(d)
         check_jacobian(model)
         t0 = time.perf_counter()
-        ref = scipy_run(model, "DOP853", 1e-13)[0]
+        cache = args.ref_cache and os.path.join(args.ref_cache, f"ref-{os.path.basename(file)}-{len(sets)}.npy")
+        if cache and os.path.exists(cache):
+            ref = np.load(cache)
+        else:
+            ref = scipy_run(model, "DOP853", 1e-13)[0]
+            if cache:
+                os.makedirs(args.ref_cache, exist_ok=True)
+                np.save(cache, ref)
         t_ref = time.perf_counter() - t0
         fine = ours(file, sets, [f"integrator.dt_s={d['dt'] / 8!r}", "integrator.tolerance=1e-13"])
         print(f"== {name}: {model.n} nodes, {model.T:.0f} s, tether {model.length / 1e3:.0f} km")
@@ -306,8 +320,8 @@ def main():
             rows += scipy_ladder(model, ref, args.target, args.quick)
         t_ours = min(b[1] for n_, b in rows if n_.startswith("ours") and b)
         m_ours = min(b[3] for n_, b in rows if n_.startswith("ours") and b)
-        print(f"   {'method':18s} {'setting':52s} {'error/L':>8s} {'median s':>9s} {'min s':>9s} "
-              f"{'x ours':>8s} {'x (min)':>8s}")
+        print(f"   {'method':18s} {'setting':52s} {'error/L':>8s} {'wall s':>9s} {'cpu s':>9s} "
+              f"{'x (wall)':>8s} {'x (cpu)':>8s}")
         for label, b in rows:
             if b is None:
                 print(f"   {label:18s} {'did not reach the target on the ladder':52s}")
@@ -316,10 +330,10 @@ def main():
                   f"{b[3] / m_ours:8.1f}")
             summary.append((name, label, b[1] / t_ours, b[3] / m_ours))
         print(f"   load average now: {' '.join(f'{l:.2f}' for l in os.getloadavg())}\n")
-    print("ratios (peer wall time / our fastest mode's at the same accuracy, of the medians and of the")
-    print("        minima: on a loaded machine the minima are the better estimate of an idle one;")
+    print("ratios (peer time / our fastest mode's at the same accuracy, medians of wall and of CPU time:")
+    print("        on a loaded machine the CPU times are the better estimate of an idle one;")
     print("        * = not the same model, Exudyn's per-step floor at the step count its model needs):")
-    print(f"   {'scene':36s} {'peer':16s} {'medians':>9s} {'minima':>9s}")
+    print(f"   {'scene':36s} {'peer':16s} {'wall':>9s} {'cpu':>9s}")
     for name, label, ratio, rmin in summary:
         if not label.startswith("ours"):
             print(f"   {name:36s} {label:16s} {ratio:8.1f}x {rmin:8.1f}x")

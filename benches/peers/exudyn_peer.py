@@ -27,8 +27,9 @@ element (zero damping) whose spring force is the tension-only Green-strain law
 
 Solver: `mbs.SolveDynamic` with `DynamicSolverType.GeneralizedAlpha`, `spectralRadius` = our
 rho_b (0.9), constant step h = T / numberOfSteps, Exudyn's default (modified) Newton, initial
-accelerations computed, no solution file, no sensors. The wall time is around `SolveDynamic`
-alone (the model is built and assembled before the clock starts).
+accelerations computed, no solution file, no sensors. The wall time and the process CPU time
+(`time.process_time`) are around `SolveDynamic` alone (the model is built and assembled before
+the clocks start).
 """
 import math
 import time
@@ -198,11 +199,11 @@ def build(d, variant, steps, rho=0.9):
 def run(d, variant, steps, rho=0.9):
     """Integrates the scene with `steps` constant steps; returns (x_final (n,3), wall s, info dict)."""
     SC, mbs, nodes, s, keep = build(d, variant, steps, rho)
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     ok = mbs.SolveDynamic(s, solverType=exu.DynamicSolverType.GeneralizedAlpha, storeSolver=True)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     solver = mbs.sys.get("dynamicSolver")
-    info = {"ok": bool(ok) if ok is not None else True}
+    info = {"ok": bool(ok) if ok is not None else True, "cpu_s": cpu}
     try:
         info["newton_iterations"] = solver.it.newtonStepsCount  # total over the run
         info["jacobians"] = solver.it.newtonJacobiCount
