@@ -3,7 +3,8 @@
 # profiling driver under one profile variant in its own target directory (so variants never
 # clobber each other or target/), records the build time, then measures
 #   - callgrind instruction counts of examples/profile_step (exactly repeatable under load),
-#   - the forces bench (N = 48 full set) and the stepper bench (N = 48 rows), divan medians.
+#   - the forces bench (full set, in and above the air) and the stepper bench (in_air, vacuum
+#     rows), divan medians and fastest.
 #
 #   scripts/profile_study.sh build VARIANT     # VARIANT: thin1 (current) | off16 | fat1
 #   scripts/profile_study.sh callgrind VARIANT # instructions per step (repeatable under load)
@@ -58,7 +59,7 @@ benches() {
   variant_env "$1"
   echo "load before benches: $(cut -d' ' -f1-3 /proc/loadavg)" | tee "$out/bench.txt"
   cargo bench --quiet --bench forces -- full_set_in_air full_set_above_air 2>/dev/null | tee -a "$out/bench.txt"
-  cargo bench --quiet --bench stepper -- --exact in_air vacuum 2>/dev/null | tee -a "$out/bench.txt"
+  cargo bench --quiet --bench stepper -- in_air vacuum 2>/dev/null | tee -a "$out/bench.txt"
   echo "load after benches: $(cut -d' ' -f1-3 /proc/loadavg)" | tee -a "$out/bench.txt"
 }
 
