@@ -311,7 +311,8 @@ def main():
         t_ref = time.perf_counter() - t0
         fine = ours(file, sets, [f"integrator.dt_s={d['dt'] / 8!r}", "integrator.tolerance=1e-13"])
         print(f"== {name}: {model.n} nodes, {model.T:.0f} s, tether {model.length / 1e3:.0f} km")
-        print(f"   reference DOP853 rtol 1e-13 ({t_ref:.1f} s); ours converged at dt/8 differs by "
+        how = "cached" if cache and t_ref < 1 else f"{t_ref:.1f} s"
+        print(f"   reference DOP853 rtol 1e-13 ({how}); ours converged at dt/8 differs by "
               f"{err_of(fine['x_final'], ref, model.length):.1e} x length")
         rows = ours_ladder(file, sets, d, model, ref, args.target, args.reps)
         if "exudyn" in peers:
