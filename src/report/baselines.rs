@@ -42,7 +42,7 @@
 use std::time::Instant;
 
 use crate::V3;
-use crate::forces::drag::Aero;
+use crate::forces::drag::{Aero, Counters, DragSample};
 use crate::forces::gravity::Gravity;
 use crate::observe::StrainObserver;
 use crate::orbit::apsides;
@@ -120,26 +120,109 @@ impl CpuTimer {
 }
 
 /// [`LumpedOde`] plus the drag work as a last state component.
+///
+/// In element coordinates (`relative`, see [`to_relative`]) the right-hand side is evaluated
+/// here rather than by [`LumpedOde`]: the element forces come from the state's own `d_k`, not
+/// from `x_{k+1} − x_k` of positions rebuilt by summing `d_k` onto `x₀` (~4000 km). That
+/// difference carries a round-off of ~|x|·2⁻⁵² ≈ 1e-9 m, i.e. a strain noise of ~5e-13 on the
+/// 1.9 km elements of a 96-segment tether and an acceleration noise that DOP853's error
+/// estimate of `ḋ` cannot resolve below rtol ~1e-10: its steps then shrank in proportion to
+/// the tolerance (1.2 s of 13968 s simulated in 2 s CPU at rtol 1e-12 on `campaigns/stiff.toml`).
+/// The forces are the same model (same masses, tension-only element force, gravity gradient,
+/// drag at the node's absolute position and velocity); only the element vectors are exact.
 struct WorkOde<'s, G: Gravity, A: Aero> {
     inner: LumpedOde<'s, G, A>,
     n: usize,
     /// Whether the state is in element coordinates (see [`to_relative`]).
     relative: bool,
     y: Vec<f64>,
-    dy: Vec<f64>,
+    scene: &'s Scene,
+    gravity: &'s G,
+    aero: &'s A,
+    /// Element-coordinate buffers: absolute positions and velocities, forces, drag.
+    x: Vec<V3>,
+    v: Vec<V3>,
+    f: Vec<V3>,
+    acc: Vec<V3>,
+    drag: Vec<DragSample>,
+    counters: Counters,
 }
 
 impl<'s, G: Gravity, A: Aero> WorkOde<'s, G, A> {
     fn new(scene: &'s Scene, gravity: &'s G, aero: &'s A, relative: bool) -> Self {
         let inner = LumpedOde::new(&scene.masses, scene.tether, gravity, aero);
         let n = inner.dim();
+        let nodes = scene.nodes();
         WorkOde {
             inner,
             n,
             relative,
             y: vec![0.0; n + 1],
-            dy: vec![0.0; n + 1],
+            scene,
+            gravity,
+            aero,
+            x: vec![V3::zeros(); nodes],
+            v: vec![V3::zeros(); nodes],
+            f: vec![V3::zeros(); nodes],
+            acc: vec![V3::zeros(); nodes],
+            drag: vec![DragSample::default(); nodes],
+            counters: Counters::default(),
         }
+    }
+
+    /// Force-evaluation counters of whichever right-hand side ran.
+    fn counters(&self) -> Counters {
+        if self.relative {
+            self.counters
+        } else {
+            self.inner.counters
+        }
+    }
+
+    /// The element-coordinate right-hand side (see the type's docs); returns the drag power.
+    fn rhs_relative(&mut self, z: &[f64], dzdt: &mut [f64]) -> f64 {
+        let nodes = self.x.len();
+        to_absolute(z, &mut self.y);
+        let y = &self.y;
+        for i in 0..nodes {
+            self.x[i] = node(y, i);
+            self.v[i] = velocity(y, nodes, i);
+            self.f[i] = V3::zeros();
+        }
+        let tether = &self.scene.tether;
+        let k = tether.area_over_length();
+        for e in 0..nodes.saturating_sub(1) {
+            let d = node(z, e + 1);
+            let s = tether.stress(tether.strain(&d));
+            if s != 0.0 {
+                let fj = (k * s) * d;
+                self.f[e] += fj;
+                self.f[e + 1] -= fj;
+            }
+        }
+        self.counters.elastic += 1;
+        self.counters.gravity += 1;
+        let mut power = 0.0;
+        if A::ACTIVE {
+            self.aero
+                .evaluate(&self.x, &self.v, &mut self.drag, &mut self.counters);
+            for i in 0..nodes {
+                self.f[i] += self.drag[i].force;
+                power += self.drag[i].force.dot(&self.v[i]);
+            }
+        }
+        let masses = &self.scene.masses;
+        for i in 0..nodes {
+            self.acc[i] = self.f[i] / masses[i] - self.gravity.gradient(&self.x[i]);
+        }
+        dzdt[..3 * nodes].copy_from_slice(&z[3 * nodes..6 * nodes]);
+        let out = &mut dzdt[3 * nodes..6 * nodes];
+        out[..3].copy_from_slice(self.acc[0].as_slice());
+        for i in 1..nodes {
+            let a = self.acc[i] - self.acc[i - 1];
+            out[3 * i..3 * i + 3].copy_from_slice(a.as_slice());
+        }
+        power
     }
 }
 
@@ -150,23 +233,13 @@ impl<G: Gravity, A: Aero> OdeSystem for WorkOde<'_, G, A> {
 
     fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) {
         let n = self.n;
-        if self.relative {
-            to_absolute(y, &mut self.y);
-            self.inner.rhs(t, &self.y[..n], &mut self.dy[..n]);
-            // Positions' rates are the state's own velocity block; accelerations go to
-            // element coordinates like positions do.
-            let nodes = n / 6;
-            dydt[..3 * nodes].copy_from_slice(&y[3 * nodes..6 * nodes]);
-            let acc = &self.dy[3 * nodes..6 * nodes];
-            let out = &mut dydt[3 * nodes..6 * nodes];
-            out[..3].copy_from_slice(&acc[..3]);
-            for i in 3..3 * nodes {
-                out[i] = acc[i] - acc[i - 3];
-            }
+        let power = if self.relative {
+            self.rhs_relative(y, dydt)
         } else {
             self.inner.rhs(t, &y[..n], &mut dydt[..n]);
-        }
-        dydt[n] = WORK_SCALE * self.inner.drag_power();
+            self.inner.drag_power()
+        };
+        dydt[n] = WORK_SCALE * power;
     }
 }
 
@@ -490,7 +563,7 @@ pub fn rk4_observed<G: Gravity, A: Aero>(
             break;
         }
     }
-    let c = sys.inner.counters;
+    let c = sys.counters();
     sampler.finish(
         gravity,
         &y0,
@@ -861,7 +934,7 @@ pub fn dop853_observed<G: Gravity, A: Aero>(
             }
         }
     }
-    let c = sys.inner.counters;
+    let c = sys.counters();
     let mut obs = sampler.finish(
         gravity,
         &y0,
@@ -898,6 +971,46 @@ mod tests {
         // Monotone: the end value.
         let (v, s) = hermite_max(0.0, 1.0, 1.0, 1.0, 1.0);
         assert_eq!((v, s), (1.0, 1.0));
+    }
+
+    /// The element-coordinate right-hand side is the lumped model's, transformed: checked on
+    /// the stiff scene's tether lowered into the air (drag on every node).
+    #[test]
+    fn element_coordinate_rhs_is_the_lumped_models() {
+        use crate::scene::{GravityChoice, SceneSpec};
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/stiff.toml");
+        let scene = Scene::build(&SceneSpec::from_file(&path).unwrap()).unwrap();
+        let (GravityChoice::J2(g), Some(a)) = (&scene.gravity, &scene.drag) else {
+            panic!("stiff.toml has J2 and an atmosphere");
+        };
+        let mut y = initial_state(&scene);
+        let nodes = scene.nodes();
+        // Lower every node by the orbiter's altitude minus 120 km; stretch the tether a little.
+        let lower = scene.planet.altitude(&node(&y, 0)) - 120e3;
+        for i in 0..nodes {
+            let x = node(&y, i);
+            let x = x - lower * x.normalize() + 1e-4 * (x - node(&y, 0));
+            y[3 * i..3 * i + 3].copy_from_slice(x.as_slice());
+        }
+        let mut abs = WorkOde::new(&scene, g, a, false);
+        let mut rel = WorkOde::new(&scene, g, a, true);
+        let d = abs.dim();
+        let (mut dy, mut z, mut dz, mut dz_ref) =
+            (vec![0.0; d], y.clone(), vec![0.0; d], y.clone());
+        abs.rhs(0.0, &y, &mut dy);
+        to_relative(&y, &mut z);
+        rel.rhs(0.0, &z, &mut dz);
+        to_relative(&dy, &mut dz_ref);
+        assert!(dy[d - 1] < 0.0, "drag does negative work: {}", dy[d - 1]);
+        let scale = dz_ref.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (i, (a, b)) in dz.iter().zip(&dz_ref).enumerate() {
+            assert!(
+                (a - b).abs() <= 1e-9 * scale.max(1.0),
+                "component {i}: {a} vs {b}"
+            );
+        }
+        assert_eq!(rel.counters().elastic, 1);
+        assert!(rel.counters().aero >= 1);
     }
 
     #[test]
