@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 import polars as pl
-from matplotlib.ticker import FuncFormatter
+from matplotlib.ticker import FuncFormatter, NullFormatter
 
 from ._plotting import plt, save
 
@@ -338,15 +338,19 @@ def plot_work_precision(df: pl.DataFrame, path, levels=DEFAULT_LEVELS, reference
                     ha="right", va="bottom", fontsize="x-small", color="0.4")
         ok = sdf.filter(pl.col("status") == "ok") if "status" in sdf.columns else sdf
         cpu = ok.filter(pl.col("cpu_time_s") > 0).get_column("cpu_time_s")
+        decades = math.inf
         if cpu.len() > 0:  # the same time axis on every panel of a scene
-            ax.set_xlim(float(cpu.min()) / 1.3, float(cpu.max()) * 1.3)
+            lo, hi = float(cpu.min()) / 1.3, float(cpu.max()) * 1.3
+            ax.set_xlim(lo, hi)
+            decades = math.log10(hi / lo)
         ax.set_xlabel("CPU time [s]")
         word = "relative" if ekind == "rel" else "absolute"
         ax.set_ylabel(f"{word} error in {q}")
         ax.set_title(f"{scene}: {q}", fontsize="medium")
         ax.grid(True, which="both", alpha=0.25)
         ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _pos: f"{x:g}"))
-        ax.xaxis.set_minor_formatter(FuncFormatter(_minor_label))  # 2 and 5 only: no collisions
+        # Minor labels (2 and 5) only on axes spanning at most 3 decades: wider ones crowd.
+        ax.xaxis.set_minor_formatter(FuncFormatter(_minor_label) if decades <= 3 else NullFormatter())
         if not drawn:
             ax.text(0.5, 0.5, "no data", transform=ax.transAxes, ha="center")
     for r in range(nrows):
