@@ -211,9 +211,14 @@ impl<'s, G: Gravity, A: Aero> WorkOde<'s, G, A> {
                 power += self.drag[i].force.dot(&self.v[i]);
             }
         }
-        let masses = &self.scene.masses;
-        for i in 0..nodes {
-            self.acc[i] = self.f[i] / masses[i] - self.gravity.gradient(&self.x[i]);
+        for (((a, f), x), m) in self
+            .acc
+            .iter_mut()
+            .zip(&self.f)
+            .zip(&self.x)
+            .zip(&self.scene.masses)
+        {
+            *a = f / *m - self.gravity.gradient(x);
         }
         dzdt[..3 * nodes].copy_from_slice(&z[3 * nodes..6 * nodes]);
         let out = &mut dzdt[3 * nodes..6 * nodes];
