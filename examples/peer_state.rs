@@ -11,26 +11,9 @@ use aerotether::run::run_scene;
 use aerotether::scene::{GravityChoice, Scene};
 use aerotether::stepper::genalpha::Workspace;
 
-/// CPU time of the calling thread [s] (Linux `clock_gettime(CLOCK_THREAD_CPUTIME_ID)`, through
-/// the C library std already links).
+/// CPU time of the calling thread [s] (the report's clock; NaN where the platform has none).
 fn thread_cpu_time() -> f64 {
-    #[repr(C)]
-    struct Timespec {
-        tv_sec: i64,
-        tv_nsec: i64,
-    }
-    unsafe extern "C" {
-        fn clock_gettime(clock: i32, ts: *mut Timespec) -> i32;
-    }
-    const CLOCK_THREAD_CPUTIME_ID: i32 = 3;
-    let mut ts = Timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: `ts` is a valid, writable timespec; the clock id is Linux's.
-    let rc = unsafe { clock_gettime(CLOCK_THREAD_CPUTIME_ID, &mut ts) };
-    assert_eq!(rc, 0, "clock_gettime");
-    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+    aerotether::report::baselines::thread_cpu_time().unwrap_or(f64::NAN)
 }
 
 fn main() {

@@ -1,61 +1,17 @@
 //! Issue 5: the step-halving retry allocates nothing per step.
 //!
-//! Same counting allocator as tests/zero_alloc.rs (this file is its own test binary). The
+//! The counting allocator of tests/common (this file is its own test binary). The
 //! converged mode at 1.1x its fixed-point limit fails every step at the full step and is
 //! rescued by the retry (2 sub-steps), so every step of the run goes through the save /
 //! restore / sub-step path; a run of 4x as many steps with a reused workspace allocates exactly
 //! as much as the short one.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use aerotether::run::{Status, run_scene};
 use aerotether::scene::{Scene, SceneSpec, paths};
 use aerotether::stepper::genalpha::Workspace;
 
-thread_local! {
-    /// Allocations (alloc, alloc_zeroed, realloc) made by this thread.
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-}
-
-struct Counting;
-
-fn count() {
-    // `try_with`: the slot is const-initialised, so this never allocates; it only fails while
-    // the thread is being torn down, when nothing is measured.
-    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-}
-
-// SAFETY: every method forwards to `System` unchanged; counting touches only a thread-local
-// `Cell` with a const initialiser (no allocation, no re-entrancy).
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: forwarded with the caller's guarantees.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: forwarded with the caller's guarantees.
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        // SAFETY: forwarded with the caller's guarantees.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: forwarded with the caller's guarantees.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocations() -> u64 {
-    ALLOCATIONS.with(|c| c.get())
-}
+mod common;
+use common::allocations;
 
 fn scene(steps: u64) -> Scene {
     let text = include_str!("../campaigns/stability.toml");

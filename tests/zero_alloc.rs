@@ -1,14 +1,11 @@
 //! Issue 6 (performance): no allocation in the step loop.
 //!
-//! A counting global allocator (this file is its own test binary, so the allocator is only
+//! A counting global allocator (`tests/common`; this file is its own test binary, so the allocator is only
 //! this binary's) wraps `System` and counts every allocation of the calling thread, so the test
 //! harness's own threads do not disturb the counts. After a few warm-up steps, 2000 further
 //! `step` calls allocate nothing, in each stepper mode, with the atmosphere in play; a second
 //! run of the same size through `run_scene` reuses the workspace's buffers, and the run's
 //! allocations (observers, summary) do not grow with the number of steps.
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 
 use aerotether::forces::drag::{Aero, AtmosphericDrag};
 use aerotether::forces::gravity::Gravity;
@@ -20,49 +17,8 @@ use aerotether::stepper::Stepper;
 use aerotether::stepper::genalpha::Workspace;
 use aerotether::stepper::implicit::Implicit;
 
-thread_local! {
-    /// Allocations (alloc, alloc_zeroed, realloc) made by this thread.
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-}
-
-struct Counting;
-
-fn count() {
-    // `try_with`: the slot is const-initialised, so this never allocates; it only fails while
-    // the thread is being torn down, when nothing is measured.
-    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-}
-
-// SAFETY: every method forwards to `System` unchanged; counting touches only a thread-local
-// `Cell` with a const initialiser (no allocation, no re-entrancy).
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: forwarded with the caller's guarantees.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count();
-        // SAFETY: forwarded with the caller's guarantees.
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        // SAFETY: forwarded with the caller's guarantees.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: forwarded with the caller's guarantees.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocations() -> u64 {
-    ALLOCATIONS.with(|c| c.get())
-}
+mod common;
+use common::allocations;
 
 /// The aerobraking tether, 48 segments, with its atmosphere, started at periapse so that every
 /// step evaluates drag (the paper's apoapse start never reaches the air in 2000 steps).
