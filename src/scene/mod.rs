@@ -91,9 +91,6 @@ pub struct Scene {
     /// The true highest axial angular frequency of the taut chain at the design strain
     /// [rad/s] ([`crate::stepper::spectrum::chain_omega_max`]); ≤ `omega_max`.
     pub omega_exact: f64,
-    /// Theoretical limit of Ω for the mode and ρ_b (NUMERICS §2): Ω_s (one-pass), Ω_iter
-    /// (converged); NaN for the implicit mode (no limit).
-    pub omega_limit: f64,
     /// Bound of the step-halving retry (0 = off).
     pub max_step_halvings: u32,
     /// Corrector tolerance.
@@ -248,19 +245,17 @@ impl Scene {
         let omega_exact = crate::stepper::spectrum::chain_omega_max(&masses, k);
         let mode = spec.integrator.mode;
         let rho_b = spec.integrator.rho_b;
-        let explicit_params = GenAlphaParams::midpoint(rho_b);
-        let omega_limit = match mode {
-            StepperMode::OnePass => explicit_params.one_pass_stability_limit(),
-            StepperMode::Converged => explicit_params.fixed_point_limit(),
-            StepperMode::Implicit => f64::NAN,
-        };
         let dt_wanted = match (spec.integrator.dt_s, spec.integrator.dt_limit_multiple) {
             (Some(dt), _) => dt,
             (None, Some(q)) => {
-                // The implicit mode has no limit: q is a multiple of the one-pass limit Ω_s.
+                // Ω_lim of NUMERICS §2: Ω_iter for the converged corrector, Ω_s for one-pass;
+                // the implicit mode has no limit, so q counts one-pass limits Ω_s there.
+                let explicit_params = GenAlphaParams::midpoint(rho_b);
                 let lim = match mode {
-                    StepperMode::Implicit => explicit_params.one_pass_stability_limit(),
-                    _ => omega_limit,
+                    StepperMode::Converged => explicit_params.fixed_point_limit(),
+                    StepperMode::OnePass | StepperMode::Implicit => {
+                        explicit_params.one_pass_stability_limit()
+                    }
                 };
                 q * lim / omega_exact
             }
@@ -296,7 +291,6 @@ impl Scene {
             steps: steps as u64,
             omega_max,
             omega_exact,
-            omega_limit,
             max_step_halvings: spec.integrator.max_step_halvings,
             tolerance: spec.integrator.tolerance,
             max_iterations: spec.integrator.max_iterations,
