@@ -34,6 +34,9 @@ pub enum Status {
     SurfaceImpact,
     /// Mechanical energy grew beyond the guard in a phase without drag.
     EnergyGrowth,
+    /// An element flipped slack ↔ taut at every step for longer than the guard allows: an
+    /// unstable axial mode saturated by the tension-only law (`run.slack_chatter_steps`).
+    SlackChatter,
 }
 
 impl Status {
@@ -45,6 +48,7 @@ impl Status {
             Status::CorrectorFailed => "corrector_failed",
             Status::SurfaceImpact => "surface_impact",
             Status::EnergyGrowth => "energy_growth",
+            Status::SlackChatter => "slack_chatter",
         }
     }
 }
@@ -91,6 +95,8 @@ pub struct RunSummary {
     pub slack_events_pass: u64,
     /// Time with at least one slack element [s].
     pub slack_time: f64,
+    /// Longest run of consecutive steps in which one element flipped slack ↔ taut every step.
+    pub slack_flip_run_max: u64,
     /// Start of the pass window (NaN without a pass) [s].
     pub pass_start: f64,
     /// End of the pass window [s].
@@ -420,6 +426,19 @@ fn drive<S: Stepper>(
             );
             break;
         }
+        if scene.slack_chatter_steps > 0 && strain.flip_run_max >= scene.slack_chatter_steps as u64
+        {
+            status = Status::SlackChatter;
+            detail = format!(
+                "slack chatter: element {} flipped slack/taut at each of {} consecutive steps (guard {}), an axial mode beyond the stability limit (omega_dt_exact {:.3}), step {} at t = {t:.6} s",
+                strain.flip_run_element,
+                strain.flip_run_max,
+                scene.slack_chatter_steps,
+                scene.omega_exact * scene.dt,
+                ws.step
+            );
+            break;
+        }
 
         let probe_alt = planet.altitude(&ws.x[n - 1]);
         min_probe_alt = min_probe_alt.min(probe_alt);
@@ -506,6 +525,7 @@ fn drive<S: Stepper>(
         slack_events: strain.slack_events,
         slack_events_pass: strain.slack_events_pass,
         slack_time: strain.slack_time,
+        slack_flip_run_max: strain.flip_run_max,
         pass_start,
         pass_end: if last_inside.is_nan() {
             f64::NAN

@@ -262,35 +262,69 @@ fn stable_runs_have_bounded_energy_and_limits_are_detected() {
         "below the limit: {ok_below}/{} ok, largest energy rise {max_growth:.3e} of the internal energy",
         below.len()
     );
-    // Beyond the limit: never ok, except one measured case (N = 1, 10 mm, ρ_b = 0, q = 1.02
-    // one-pass), where the tension-only law bounds the growth: the link, taut at q < 1, goes
-    // slack thousands of times and loses energy (ρ_b = 0 damping), so no guard fires.
+    // Beyond the limit: never ok. The campaign's guards are the tight energy guard (1e-3) and
+    // the slack-chatter guard (default 8 steps); without the latter one case ended ok (N = 1,
+    // 10 mm, ρ_b = 0, q = 1.02 one-pass: the tension-only law saturates the growth into
+    // period-2 slack chatter, 2225 slack events, energy falling), see the next test.
     let mut ok_beyond = Vec::new();
+    let mut chatter = 0;
     for c in &beyond {
         let s = run(c);
+        chatter += usize::from(s.status == Status::SlackChatter);
         if s.status == Status::Ok {
             ok_beyond.push((*c, s.slack_events, s.energy_growth_max));
-            assert!(
-                s.slack_events > 100,
-                "{c:?}: ok beyond the limit without slack"
-            );
         }
     }
-    eprintln!("beyond the limit, ok: {ok_beyond:?}");
-    assert!(ok_beyond.len() <= 1, "{ok_beyond:?}");
-    for (c, _, _) in &ok_beyond {
-        assert!(
-            c.segments == 1 && c.diameter == 0.01 && c.rho_b == 0.0,
-            "{c:?}"
-        );
-    }
+    eprintln!("beyond the limit: ok {ok_beyond:?}, slack_chatter {chatter}");
+    assert!(ok_beyond.is_empty(), "{ok_beyond:?}");
+}
+
+/// Issue 5 regression: the one beyond-limit run that ended `ok` before the slack-chatter guard
+/// (the linear instability saturated by slack, energy falling, so the energy guard is blind).
+#[test]
+fn issue5_saturated_slack_chatter_beyond_the_limit_is_detected() {
+    let c = Case {
+        segments: 1,
+        diameter: 0.01,
+        rho_b: 0.0,
+        mode: StepperMode::OnePass,
+        multiple: Some(1.02),
+    };
+    let s = run(&c);
+    eprintln!(
+        "{c:?}: {} ({}), flip run {}",
+        s.status.as_str(),
+        s.status_detail,
+        s.slack_flip_run_max
+    );
+    assert_eq!(s.status, Status::SlackChatter, "{}", s.status_detail);
+    assert!(s.slack_flip_run_max >= 8);
+    // Guard off: the same run ends ok with thousands of slack events in a link that is taut
+    // below the limit (q = 0.98: no slack event, no flip).
+    let mut sp = spec(&c);
+    sp.run.slack_chatter_steps = 0;
+    let off = run_scene(&Scene::build(&sp).unwrap(), &mut Workspace::new()).summary;
+    assert_eq!(off.status, Status::Ok, "{}", off.status_detail);
+    assert!(off.slack_events > 1000 && off.slack_flip_run_max >= 8);
+    let below = run(&Case {
+        multiple: Some(0.98),
+        ..c
+    });
+    assert_eq!(below.status, Status::Ok);
+    assert!(
+        below.slack_flip_run_max <= 2,
+        "{}",
+        below.slack_flip_run_max
+    );
 }
 
 #[test]
 fn default_guard_misses_saturated_instabilities_beyond_the_limit() {
-    // With the default guard (1.0 of the internal energy) the one-pass mode at q = 1.1 on the
-    // 2 mm link ends ok in some cases: the growth saturates when elements go slack. The
-    // signature is there: slack events in a link that is taut below the limit.
+    // With the default energy guard (1.0 of the internal energy) the one-pass mode at q = 1.1
+    // on the 2 mm link ends ok in some cases even with the slack-chatter guard: the growth is
+    // slow and bounded by slack without period-2 flipping of one element. The signature is
+    // there: slack events in a link that is taut below the limit. Stability claims therefore
+    // use the tight energy guard (1e-3) of the stability campaign.
     let mut saturated = 0;
     for &(segments, _) in &SEGMENTS[1..4] {
         for rho_b in [0.0, 0.25] {

@@ -3,7 +3,10 @@
 //! - strain ([`StrainObserver`]): peak Green strain (NUMERICS §4) per element, located between
 //!   steps by the parabola through the last three samples (step samples read low), over the
 //!   whole run and over the atmospheric pass; slack events (ε > 0 → ε ≤ 0, an unstretched
-//!   element at t = 0 counting as taut) and the time during which any element is slack;
+//!   element at t = 0 counting as taut) and the time during which any element is slack; the
+//!   longest run of consecutive steps in which one element flipped between slack and taut at
+//!   every step (period-2 slack chatter: the signature of an axial mode beyond the step's
+//!   stability limit that the tension-only law saturates, NUMERICS §2);
 //! - [`TimeSeries`]: optional samples every k-th step (time, strains, node states);
 //! - the energy, angular momentum and orbit measurements live in [`crate::run`], which calls the
 //!   stepper's energy functions only every `energy_every` steps, or never when that is 0.
@@ -16,6 +19,8 @@ pub struct StrainObserver {
     prev2: Vec<f64>,
     prev1: Vec<f64>,
     taut: Vec<bool>,
+    /// Consecutive steps, up to now, in which each element flipped slack ↔ taut.
+    flips: Vec<u32>,
     samples: u64,
     /// Whole-run peak strain of each element (sample or parabola vertex).
     pub element_peaks: Vec<f64>,
@@ -29,6 +34,11 @@ pub struct StrainObserver {
     pub slack_events_pass: u64,
     /// Time during which at least one element is slack [s].
     pub slack_time: f64,
+    /// Longest run of consecutive steps in which one element flipped slack ↔ taut at every
+    /// step (a resolved mode, period ≥ 2π/Ω_s ≈ 3 steps, breaks such a run within a few steps).
+    pub flip_run_max: u64,
+    /// Element of [`StrainObserver::flip_run_max`] (−1 when no element ever flipped).
+    pub flip_run_element: i64,
 }
 
 /// A located strain maximum.
@@ -75,6 +85,7 @@ impl StrainObserver {
             prev1: strain0.to_vec(),
             // Unstretched at t = 0 counts as taut; only a compressed start is slack.
             taut: strain0.iter().map(|s| *s >= 0.0).collect(),
+            flips: vec![0; strain0.len()],
             samples: 1,
             element_peaks: strain0.to_vec(),
             peak,
@@ -82,6 +93,8 @@ impl StrainObserver {
             slack_events: 0,
             slack_events_pass: 0,
             slack_time: 0.0,
+            flip_run_max: 0,
+            flip_run_element: -1,
         }
     }
 
@@ -119,6 +132,16 @@ impl StrainObserver {
                 if pass_now {
                     self.slack_events_pass += 1;
                 }
+            }
+            if self.taut[e] != taut {
+                let run = self.flips[e] + 1;
+                self.flips[e] = run;
+                if run as u64 > self.flip_run_max {
+                    self.flip_run_max = run as u64;
+                    self.flip_run_element = e as i64;
+                }
+            } else {
+                self.flips[e] = 0;
             }
             self.taut[e] = taut;
             any_slack |= !taut;
@@ -200,5 +223,33 @@ mod tests {
         assert_eq!(o.slack_events, 2);
         assert_eq!(o.slack_events_pass, 1);
         assert_eq!(o.slack_time, 4.0);
+        // Flips at steps 1, 2 (slack → taut), 4 and 6: the longest consecutive run is 2.
+        assert_eq!((o.flip_run_max, o.flip_run_element), (2, 0));
+    }
+
+    #[test]
+    fn period_two_chatter_is_one_long_flip_run() {
+        // Element 1 alternates sign every step; element 0 follows a resolved oscillation of
+        // period 3.2 steps (Ω = 2π/3.2 ≈ 1.96, just under the one-pass limit at ρ_b = 1).
+        let mut o = StrainObserver::new(&[1e-3, 1e-3]);
+        for k in 1..=40 {
+            let t = k as f64;
+            let resolved = 1e-3 * (std::f64::consts::TAU * t / 3.2).cos();
+            let chatter = if k % 2 == 0 { 1e-4 } else { -1e-4 };
+            o.observe(t, 1.0, &[resolved, chatter], false, false);
+        }
+        assert_eq!((o.flip_run_max, o.flip_run_element), (40, 1));
+        let mut r = StrainObserver::new(&[1e-3]);
+        for k in 1..=400 {
+            let t = k as f64;
+            r.observe(
+                t,
+                1.0,
+                &[(std::f64::consts::TAU * t / 3.2).cos()],
+                false,
+                false,
+            );
+        }
+        assert!(r.flip_run_max <= 3, "{}", r.flip_run_max);
     }
 }

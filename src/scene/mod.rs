@@ -109,6 +109,8 @@ pub struct Scene {
     pub energy_every: u32,
     /// Strain-runaway guard (Green strain; ≤ 0 disables it).
     pub strain_runaway_limit: f64,
+    /// Slack-chatter guard: consecutive per-step slack ↔ taut flips of one element (0 = off).
+    pub slack_chatter_steps: u32,
     /// Time-series sampling interval in steps (0 = none).
     pub timeseries_every: u32,
     /// Initial osculating period of the centre of mass [s].
@@ -300,6 +302,7 @@ impl Scene {
             energy_growth_limit: spec.run.energy_growth_limit,
             energy_every: spec.run.energy_every,
             strain_runaway_limit: spec.run.strain_runaway_limit,
+            slack_chatter_steps: spec.run.slack_chatter_steps,
             timeseries_every: spec.output.timeseries_every,
             period,
         })

@@ -449,6 +449,20 @@ pub struct RunSpec {
     /// it; the stability campaigns use 1.0 (33x the 3 % strain limit).
     #[serde(default)]
     pub strain_runaway_limit: f64,
+    /// Guard: an element that flips slack ↔ taut at every one of this many consecutive steps
+    /// ends the run (`slack_chatter`). Period-2 flipping is what an axial mode beyond the
+    /// stability limit does once the tension-only law saturates it (energy then stays bounded,
+    /// so the energy guard cannot see it); a resolved mode (period ≥ 2π/Ω_s ≈ 3 steps) breaks
+    /// the run within a few steps. 0 disables the guard.
+    #[serde(default = "default_chatter_steps")]
+    pub slack_chatter_steps: u32,
+}
+
+/// Default of `run.slack_chatter_steps`.
+pub const CHATTER_DEFAULT: u32 = 8;
+
+fn default_chatter_steps() -> u32 {
+    CHATTER_DEFAULT
 }
 
 fn default_energy_guard() -> f64 {

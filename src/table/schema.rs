@@ -251,6 +251,13 @@ pub static SUMMARY_COLUMNS: &[SummaryColumn] = &[
         |s| s.slack_time
     ),
     col!(
+        "slack_flip_run_max",
+        U64,
+        "1",
+        "longest run of consecutive steps in which one element flipped slack/taut at every step (period-2 chatter of an axial mode beyond the stability limit; run.slack_chatter_steps)",
+        |s| s.slack_flip_run_max
+    ),
+    col!(
         "pass_start_s",
         F64,
         "s",
