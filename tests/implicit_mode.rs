@@ -30,8 +30,8 @@ fn oscillator(rho_b: f64, dt: f64) -> (Matrix3<f64>, f64) {
         dt,
         mode: StepperMode::Implicit,
         // Linear: Newton is exact in one iteration; the second only measures round-off, which
-        // grows with dt² (relative 3e-9 at Omega = 1e4).
-        tolerance: 1e-6,
+        // grows with dt² (relative 3e-9 at Omega = 1e4, 1.3e-6 at 1e5).
+        tolerance: if dt > 1e4 { 1e-4 } else { 1e-6 },
         max_iterations: 10,
         position_floor: 1e-300,
         drag_mass: Default::default(),
@@ -84,15 +84,21 @@ fn closed_form_radius(rho: f64, omega_dt: f64) -> f64 {
 
 #[test]
 fn high_frequency_spectral_radius_is_rho_b() {
-    // The issue asks for ρ_b ± 1e-3 at Ω = 1e3. The Chung–Hulbert scheme itself approaches
-    // ρ_b more slowly than that (double root at −ρ_b as Ω → ∞): its exact radius at Ω = 1e3 is
-    // ρ_b + 0.0101 / 0.0067 / 0.0078 / 0.0066 for ρ_b = 0 / 0.25 / 0.5 / 0.9, and
-    // + 0.0022 / 0.0014 / 0.0017 / 0.0015 at Ω = 1e4. So the test asserts (a) that the stepper
-    // reproduces the closed-form scheme to 1e-8, and (b) the approach to ρ_b.
+    // The issue asks for ρ_b ± 1e-3 at Ω = 1e3. The Chung–Hulbert scheme itself does not get
+    // there: as Ω → ∞ all three roots of its amplification matrix meet at −ρ_b (principal pair
+    // and spurious root α_f/(α_f − 1) = −ρ_b), and a triple root perturbed by O(1/Ω²) moves as
+    // the cube root, O(Ω^(−2/3)). Its exact radius at Ω = 1e3 is ρ_b + 0.0101 / 0.0067 /
+    // 0.0078 / 0.0066 for ρ_b = 0 / 0.25 / 0.5 / 0.9, + 0.0022 / 0.0014 / 0.0017 / 0.0015 at
+    // 1e4, and within 1e-3 of ρ_b only from Ω ≈ 3e4. So the test asserts (a) that the stepper
+    // reproduces the closed-form scheme to 1e-8, (b) the Ω^(−2/3) approach (10^(2/3) = 4.64
+    // per decade) and (c) ρ_b ± 1e-3 at Ω = 1e5.
     for rho in [0.0, 0.25, 0.5, 0.9, 1.0] {
         let (_, r3) = oscillator(rho, 1e3);
         let (_, r4) = oscillator(rho, 1e4);
-        eprintln!("implicit rho_b {rho}: spectral radius {r3:.6} at Omega = 1e3, {r4:.6} at 1e4");
+        let (_, r5) = oscillator(rho, 1e5);
+        eprintln!(
+            "implicit rho_b {rho}: spectral radius {r3:.6} at Omega = 1e3, {r4:.6} at 1e4, {r5:.6} at 1e5"
+        );
         assert!(
             (r3 - closed_form_radius(rho, 1e3)).abs() < 1e-8,
             "rho {rho}: {r3}"
@@ -103,6 +109,14 @@ fn high_frequency_spectral_radius_is_rho_b() {
         );
         assert!((r3 - rho).abs() < 1.1e-2, "rho {rho}: {r3}");
         assert!((r4 - rho).abs() < 2.5e-3, "rho {rho}: {r4}");
+        assert!((r5 - rho).abs() < 1e-3, "rho {rho}: {r5}");
+        if rho < 1.0 {
+            let per_decade = (r3 - rho) / (r4 - rho);
+            assert!(
+                (per_decade / 10f64.powf(2.0 / 3.0) - 1.0).abs() < 0.06,
+                "rho {rho}: {per_decade}"
+            );
+        }
     }
 }
 
@@ -149,41 +163,72 @@ fn implicit_mode_is_second_order() {
     }
 }
 
+/// Issue 5 regression: with forces at the configuration x_{n+1−α_f}, the implicit mode on the
+/// 96-segment aerobraking tether at 10× the explicit limit survived only at ρ_b = 0 (ρ_b = 0.9
+/// ended `corrector_failed` with a strain of 47, ρ_b = 0.5 on 384 segments `energy_growth`):
+/// that force law pumps energy through slack. The dissipative step stress
+/// (`ElasticTether::dissipative_step_stress`) runs every ρ_b.
 #[test]
 fn stiff_tether_runs_far_beyond_the_explicit_limit() {
-    // 96 segments of the aerobraking tether, with air, at 10x the automatic explicit step.
-    // Measured: at Omega 12.7 only rho_b = 0 stays stable through the slack waves of the pass
-    // (rho_b = 0.5 and 0.9 end in energy_growth: the Chung-Hulbert scheme, forces at
-    // x_{n+1-alpha_f}, is not energy-consistent for the tension-only tether); rho_b = 0 gives
-    // delta apoapse -3714.3 km against -3713.5 km at Omega 4.2.
-    let spec = scene_with(
-        problems::PAPER_AEROBRAKING,
-        &[
-            ("tether.segments", "96"),
-            ("integrator.mode", "\"implicit\""),
-            ("integrator.dt_safety", "9.0"),
-            ("integrator.rho_b", "0.0"),
-            ("integrator.tolerance", "1e-9"),
-        ],
-    );
-    let scene = Scene::build(&spec).unwrap();
-    assert!(
-        scene.omega_max * scene.dt > 10.0,
-        "Omega = {}",
-        scene.omega_max * scene.dt
-    );
-    let s = run_scene(&scene, &mut Workspace::new()).summary;
-    eprintln!(
-        "96 segments implicit at Omega {:.1}: {} ({}), {} steps, {:.2} Newton its/step, delta apoapse {:.3} km, in-pass peak {:.5}, {:.2} s",
-        s.omega_dt,
-        s.status.as_str(),
-        s.status_detail,
-        s.steps,
-        s.corrector_iterations_mean,
-        (s.apoapse_end - s.apoapse_start) / 1e3,
-        s.peak_strain_pass,
-        s.wall_time
-    );
-    assert_eq!(s.status, Status::Ok, "{}", s.status_detail);
-    assert!(s.apoapse_end < s.apoapse_start);
+    let reference = {
+        let spec = scene_with(
+            problems::PAPER_AEROBRAKING,
+            &[
+                ("tether.segments", "96"),
+                ("integrator.mode", "\"converged\""),
+                ("integrator.rho_b", "0.9"),
+            ],
+        );
+        run_scene(&Scene::build(&spec).unwrap(), &mut Workspace::new()).summary
+    };
+    assert_eq!(reference.status, Status::Ok, "{}", reference.status_detail);
+    let d_ref = reference.apoapse_end - reference.apoapse_start;
+    for rho in ["0.0", "0.5", "0.9"] {
+        let spec = scene_with(
+            problems::PAPER_AEROBRAKING,
+            &[
+                ("tether.segments", "96"),
+                ("integrator.mode", "\"implicit\""),
+                ("integrator.dt_limit_multiple", "10.0"),
+                ("integrator.rho_b", rho),
+                ("integrator.tolerance", "1e-9"),
+            ],
+        );
+        let scene = Scene::build(&spec).unwrap();
+        assert!(
+            scene.omega_exact * scene.dt > 15.0,
+            "Omega = {}",
+            scene.omega_exact * scene.dt
+        );
+        let s = run_scene(&scene, &mut Workspace::new()).summary;
+        let d = s.apoapse_end - s.apoapse_start;
+        eprintln!(
+            "96 segments implicit rho_b {rho} at Omega {:.1}: {} ({}), {} steps, {:.2} Newton its/step, delta apoapse {:.3} km (converged auto step {:.3} km), in-pass peak {:.5} ({:.5}), {:.2} s ({:.2} s)",
+            s.omega_dt_exact,
+            s.status.as_str(),
+            s.status_detail,
+            s.steps,
+            s.corrector_iterations_mean,
+            d / 1e3,
+            d_ref / 1e3,
+            s.peak_strain_pass,
+            reference.peak_strain_pass,
+            s.wall_time,
+            reference.wall_time
+        );
+        assert_eq!(s.status, Status::Ok, "{}", s.status_detail);
+        // Measured 1444 / 513 / 375 m against a Δapoapse of 3713 km.
+        assert!(
+            (d - d_ref).abs() < 5e-4 * d_ref.abs(),
+            "rho {rho}: {d} vs {d_ref}"
+        );
+        // The resolved in-pass peak strain stays within a factor of the reference's (the
+        // explicit modes themselves read 0.025 at ρ_b = 0 and 0.031 at ρ_b = 0.9).
+        assert!(
+            s.peak_strain_pass > 0.5 * reference.peak_strain_pass
+                && s.peak_strain_pass < 1.2 * reference.peak_strain_pass,
+            "rho {rho}: {}",
+            s.peak_strain_pass
+        );
+    }
 }

@@ -53,6 +53,55 @@ impl ElasticTether {
         }
     }
 
+    /// [`ElasticTether::step_stress`] and its derivative `∂S/∂ε₁` with respect to the
+    /// end-of-step strain [Pa], for the Newton tangent of the implicit mode. Both taut:
+    /// `E/2`; slack → taut: `E ε₁(ε₁ − 2ε₀)/(2(ε₁ − ε₀)²)`; taut → slack: `E ε₀²/(2(ε₀ − ε₁)²)`;
+    /// both slack: 0.
+    #[inline]
+    pub fn step_stress_and_slope(&self, eps0: f64, eps1: f64) -> (f64, f64) {
+        let e = self.youngs_modulus;
+        match (eps0 > 0.0, eps1 > 0.0) {
+            (true, true) => (0.5 * e * (eps0 + eps1), 0.5 * e),
+            (false, false) => (0.0, 0.0),
+            (false, true) => {
+                let w = 1.0 / (eps1 - eps0);
+                (
+                    0.5 * e * eps1 * eps1 * w,
+                    0.5 * e * eps1 * (eps1 - 2.0 * eps0) * w * w,
+                )
+            }
+            (true, false) => {
+                let w = 1.0 / (eps0 - eps1);
+                (0.5 * e * eps0 * eps0 * w, 0.5 * e * eps0 * eps0 * w * w)
+            }
+        }
+    }
+
+    /// The implicit mode's step stress and its slope `∂S̃/∂ε₁` [Pa] (issue 5, NUMERICS §4 and
+    /// the last paragraph of §2): `S̃ = max(0, S_dg(ε₀, ε₁) + θ·(σ(ε₁) − σ(ε₀)))` with
+    /// `θ = 1/2 − α_f ≥ 0`, `S_dg` the slack-safe [`ElasticTether::step_stress`] and
+    /// `σ(ε) = E·max(ε, 0)`.
+    ///
+    /// On a taut element `S̃ = E[(1 − α_f)ε₁ + α_f ε₀]`, the stress weighting of Chung–Hulbert's
+    /// α_f, so that the linearised scheme is exactly their generalized-α (spectral radius ρ_b at
+    /// Ω → ∞; with the plain average `S_dg` the axial stiffness would see α_f = 1/2 and one
+    /// root would leave the unit circle). Its work `S̃·(ε₁ − ε₀)` is never below the
+    /// strain-energy change `ψ(ε₁) − ψ(ε₀)`: `S_dg` gives it exactly, σ is non-decreasing so the
+    /// θ term adds `θ(σ₁ − σ₀)(ε₁ − ε₀) ≥ 0`, and the clamp at 0 only applies when `ε₁ < ε₀`,
+    /// where zero work is above the (negative) energy change. The elastic force dissipates,
+    /// slack transitions included. `θ = 0` is the converged mode's energy-conserving stress.
+    #[inline]
+    pub fn dissipative_step_stress(&self, eps0: f64, eps1: f64, theta: f64) -> (f64, f64) {
+        let (s, ds) = self.step_stress_and_slope(eps0, eps1);
+        let e = self.youngs_modulus;
+        let st = s + theta * (self.stress(eps1) - self.stress(eps0));
+        if st <= 0.0 {
+            return (0.0, 0.0);
+        }
+        let dst = ds + if eps1 > 0.0 { theta * e } else { 0.0 };
+        (st, dst)
+    }
+
     /// Tension-only stress at one configuration, `E·max(ε, 0)` (used for the initial
     /// acceleration, the reference ODE and the tangent).
     #[inline]
@@ -123,6 +172,64 @@ mod tests {
             area: 1e-6,
             youngs_modulus: 1e11,
         }
+    }
+
+    #[test]
+    fn step_stress_slope_matches_finite_differences() {
+        let t = tether();
+        for (e0, e1) in [
+            (1e-3, 2e-3),
+            (-1e-3, 2e-3),
+            (-1e-3, 1e-4),
+            (2e-3, -1e-3),
+            (1e-4, -3e-3),
+            (-1e-3, -2e-3),
+        ] {
+            let (s, ds) = t.step_stress_and_slope(e0, e1);
+            assert_eq!(s, t.step_stress(e0, e1));
+            let h = 1e-9;
+            let fd = (t.step_stress(e0, e1 + h) - t.step_stress(e0, e1 - h)) / (2.0 * h);
+            assert!(
+                (ds - fd).abs() <= 1e-6 * t.youngs_modulus,
+                "({e0}, {e1}): {ds} vs {fd}"
+            );
+        }
+    }
+
+    #[test]
+    fn dissipative_stress_weights_like_alpha_f_and_never_gains_energy() {
+        let t = tether();
+        let e = t.youngs_modulus;
+        let theta = 0.5 - 1.0 / 3.0; // ρ_b = 0.5
+        let (s, ds) = t.dissipative_step_stress(1e-3, 3e-3, theta);
+        let af = 0.5 - theta;
+        assert!((s - e * ((1.0 - af) * 3e-3 + af * 1e-3)).abs() <= 1e-12 * s);
+        assert!((ds - e * (1.0 - af)).abs() <= 1e-12 * e);
+        let mut worst = f64::INFINITY;
+        for i in -20..=20 {
+            for j in -20..=20 {
+                let (e0, e1) = (i as f64 * 2.5e-4, j as f64 * 2.5e-4);
+                if i == j {
+                    continue;
+                }
+                let (s, ds) = t.dissipative_step_stress(e0, e1, theta);
+                assert!(s >= 0.0);
+                let dpsi = (t.energy(e1) - t.energy(e0)) / (t.area * t.element_length);
+                // Work absorbed minus energy stored: never negative.
+                worst = worst.min(s * (e1 - e0) - dpsi);
+                let h = 1e-10;
+                let fd = (t.dissipative_step_stress(e0, e1 + h, theta).0
+                    - t.dissipative_step_stress(e0, e1 - h, theta).0)
+                    / (2.0 * h);
+                if (t.dissipative_step_stress(e0, e1 + h, theta).0 > 0.0)
+                    == (t.dissipative_step_stress(e0, e1 - h, theta).0 > 0.0)
+                    && (e1 + h > 0.0) == (e1 - h > 0.0)
+                {
+                    assert!((ds - fd).abs() <= 1e-5 * e, "({e0}, {e1}): {ds} vs {fd}");
+                }
+            }
+        }
+        assert!(worst >= -1e-12 * e * 1e-6, "{worst}");
     }
 
     #[test]

@@ -7,17 +7,24 @@
 //! The balance is taken at the generalized mid-points,
 //!
 //! ```text
-//! M[(1 − α_m)a_{n+1} + α_m a_n] = F(x_{n+1−α_f}, v_{n+1−α_f}),
+//! M[(1 − α_m)a_{n+1} + α_m a_n] = F_grav(x_{n+1−α_f}) + F_aero(x_{n+1−α_f}, v_{n+1−α_f}) − F_int,
 //! x_{n+1−α_f} = x_n + (1 − α_f)Δx,  v_{n+1−α_f} = (1 − α_f)v_{n+1} + α_f v_n,
+//! F_int,j = −F_int,i = (A₀/l₀)·S(ε_n, ε_{n+1})·d_{n+1−α_f}         (element i → j)
 //! ```
 //!
-//! with the Newmark updates of Eq. 4, and solved for `a_{n+1}` by Newton's method with the
-//! exact tangent `S = (1 − α_m)M − (1 − α_f)(β dt² ∂F/∂x + γ dt ∂F/∂v)`: elastic element
-//! stiffness `(E A₀/l₀)(ε⁺ I + [ε > 0] d dᵀ/l₀²)`, the gravity Hessian, and the drag tangents
-//! (damping block, density gradient, co-rotating wind). The tether is a chain, so `S` is
-//! block-tridiagonal with 3×3 blocks and each Newton iteration is one O(N) block-Thomas solve.
-//! There is no stability limit: steps far beyond Eq. 9 damp the unresolved axial modes at the
-//! rate ρ_b per step.
+//! with the Newmark updates of Eq. 4. The elastic force is the generalized energy-momentum form
+//! (Kuhl & Crisfield's idea, with the slack-safe step stress `S` of NUMERICS §4 in place of
+//! the stress at the mid-point configuration): its work over a step is the exact strain-energy
+//! change plus `−S(1/2 − α_f)|Δd|²A₀/l₀ ≤ 0`, so the tether never pumps energy, through slack
+//! included. (Forces at the configuration `x_{n+1−α_f}` do: they let the 96-segment tether
+//! gain energy at ρ_b ≥ 0.5, docs/stability.md.) At α_f = 1/2 this is the converged mode's
+//! force. It is solved for `a_{n+1}` by Newton's method with the exact tangent
+//! `(1 − α_m)M − ∂F/∂a_{n+1}`: the element block
+//! `β dt²·(A₀/l₀)[S(1 − α_f) I + (∂S/∂ε_{n+1}) d_{n+1−α_f} d_{n+1}ᵀ/l₀²]` (not symmetric through
+//! slack), the gravity Hessian, and the drag tangents (damping block, density gradient,
+//! co-rotating wind). The tether is a chain, so the tangent is block-tridiagonal with 3×3 blocks
+//! and each Newton iteration is one O(N) block-Thomas solve. There is no stability limit: steps
+//! far beyond Eq. 9 damp the unresolved axial modes at the rate ρ_b per step.
 
 use nalgebra::Matrix3;
 
@@ -117,11 +124,14 @@ impl<G: Gravity, A: Aero> Implicit<'_, G, A> {
         let kx = one_af * c2; // ∂x_α/∂a = (1 − α_f)β dt²
         let kv = one_af * c4; // ∂v_α/∂a = (1 − α_f)γ dt
         let tether = &b.tether;
-        let ea_l = tether.youngs_modulus * tether.area_over_length();
+        let a_l = tether.area_over_length();
         let l2 = tether.element_length * tether.element_length;
 
         for i in 0..n {
             ws.a1[i] = ws.a[i];
+        }
+        for e in 0..n - 1 {
+            ws.d0[e] = ws.x[e + 1] - ws.x[e];
         }
         let mut iterations = 0u32;
         let mut inside = 0usize;
@@ -142,18 +152,32 @@ impl<G: Gravity, A: Aero> Implicit<'_, G, A> {
                 sc.diag[i] =
                     one_am * m * Matrix3::identity() + (kx * m) * b.gravity.hessian(&ws.xm[i]);
             }
-            b.tether.add_static_forces(&ws.xm, &mut ws.f);
             ws.counters.elastic += 1;
             ws.counters.gravity += 1;
+            // Elastic forces of the generalized energy-momentum form (module doc): the
+            // dissipative step stress on the element vector at the generalized mid-point,
+            // d_{n+1−α_f} = d_n + (1 − α_f)Δd.
             for e in 0..n - 1 {
-                let d = ws.xm[e + 1] - ws.xm[e];
-                let eps = (d.norm_squared() - l2) / (2.0 * l2);
-                let k = if eps > 0.0 {
-                    ea_l * (eps * Matrix3::identity() + (d * d.transpose()) / l2)
-                } else {
-                    Matrix3::zeros()
-                };
-                let kk = kx * k;
+                let dd = ws.dx[e + 1] - ws.dx[e];
+                let d1 = ws.d0[e] + dd;
+                let eps1 = (d1.norm_squared() - l2) / (2.0 * l2);
+                let (stress, slope) =
+                    b.tether
+                        .dissipative_step_stress(ws.strain[e], eps1, 0.5 - af);
+                if stress == 0.0 && slope == 0.0 {
+                    sc.upper[e] = Matrix3::zeros();
+                    sc.lower[e] = Matrix3::zeros();
+                    continue;
+                }
+                let dg = ws.d0[e] + one_af * dd;
+                let fj = (a_l * stress) * dg;
+                ws.f[e] += fj;
+                ws.f[e + 1] -= fj;
+                // ∂(A₀/l₀ S d_g)/∂Δd = A₀/l₀ [S(1 − α_f) I + S' d_g d_{n+1}ᵀ/l₀²] (not
+                // symmetric through slack); Δx depends on a_{n+1} through β dt².
+                let k = a_l
+                    * (stress * one_af * Matrix3::identity() + (slope / l2) * dg * d1.transpose());
+                let kk = c2 * k;
                 sc.diag[e] += kk;
                 sc.diag[e + 1] += kk;
                 sc.upper[e] = -kk;
