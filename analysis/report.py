@@ -65,6 +65,8 @@ KNOWN_PARAMETERS: tuple[str, ...] = (
     "rho_b",
     "dt_s",
     "omega_dt",
+    "omega_dt_exact",
+    "integrator_dt_limit_multiple",
     "probe_mass_kg",
     "orbiter_mass_kg",
     "density_scale",

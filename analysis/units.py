@@ -36,18 +36,35 @@ DIMENSIONLESS = frozenset(
         "rho_b",
         "density_scale",
         "omega_dt",
+        "omega_dt_exact",
+        "energy_growth_max",
+        "integrator_dt_limit_multiple",
         "strain_limit",
     }
 )
 
 #: Columns that are counts.
-COUNTS = frozenset({"segments", "slack_events", "slack_events_pass", "steps", "force_evaluations"})
+COUNTS = frozenset(
+    {
+        "segments",
+        "slack_events",
+        "slack_events_pass",
+        "slack_flip_run_max",
+        "steps",
+        "step_retries",
+        "force_evaluations",
+    }
+)
 
 #: Readable names for columns whose plain underscore-to-space form reads badly.
 PRETTY_NAMES: Mapping[str, str] = {
     "delta_apoapse_m": "Δ apoapse",
     "rho_b": "ρ_b (high-frequency spectral radius)",
     "omega_dt": "Ω = ω_max·Δt",
+    "omega_dt_exact": "Ω = ω_exact·Δt",
+    "integrator_dt_limit_multiple": "Δt / stability limit",
+    "energy_growth_max": "energy rise / internal energy",
+    "slack_flip_run_max": "longest slack/taut flip run",
     "peak_strain": "peak strain",
     "peak_strain_pass": "peak strain in pass",
     "slack_events_pass": "slack events in pass",

@@ -334,6 +334,9 @@ fn drive<S: Stepper>(
         * scene.elements() as f64;
 
     let mut strain = StrainObserver::new(&ws.strain);
+    // Period-2 slack chatter means an unstable mode only for the explicit modes: the implicit
+    // mode's unresolved modes chatter legitimately while it damps them by ρ_b per step.
+    let chatter_guard = scene.slack_chatter_steps > 0 && scene.mode != StepperMode::Implicit;
     let mut series = (scene.timeseries_every > 0).then(|| {
         let mut s = TimeSeries::default();
         s.push(0, 0.0, &ws.strain, &ws.x, &ws.v);
@@ -426,8 +429,7 @@ fn drive<S: Stepper>(
             );
             break;
         }
-        if scene.slack_chatter_steps > 0 && strain.flip_run_max >= scene.slack_chatter_steps as u64
-        {
+        if chatter_guard && strain.flip_run_max >= scene.slack_chatter_steps as u64 {
             status = Status::SlackChatter;
             detail = format!(
                 "slack chatter: element {} flipped slack/taut at each of {} consecutive steps (guard {}), an axial mode beyond the stability limit (omega_dt_exact {:.3}), step {} at t = {t:.6} s",

@@ -453,3 +453,40 @@ fn one_pass_on_the_aerobraking_tether_has_a_bounded_energy_error_not_an_instabil
     // … and it is garbage as tether dynamics: strain far above the 3 % limit.
     assert!(g4.peak_strain > 0.1);
 }
+
+#[test]
+fn implicit_mode_far_beyond_the_limit_keeps_energy_bounded_on_the_stability_grid() {
+    // The grid's conservative spinning links (N ≥ 6; at N = 1 a step of 20× the limit is a
+    // sizeable fraction of the orbit) at 5 and 20 times the explicit limit. Every run ends ok
+    // and its energy rise stays below the guard (1e-3 of the internal energy) except at
+    // ρ_b = 0.9 on the heavy 10 mm link, whose rise at q = 20 is 2.2e-3 (measured): the
+    // elastic force dissipates (`dissipative_step_stress`), the α_m-weighted inertia of the
+    // generalized-α scheme is not proven to.
+    let all = cases(&[StepperMode::Implicit], &[Some(5.0), Some(20.0)]);
+    let mut worst = f64::NEG_INFINITY;
+    let mut flagged = Vec::new();
+    for c in all.iter().filter(|c| c.segments > 1) {
+        let s = run(c);
+        if s.status == Status::Ok {
+            assert!(
+                s.energy_end.is_finite() && s.energy_growth_max <= 1e-3,
+                "{c:?}: {}",
+                s.energy_growth_max
+            );
+            worst = worst.max(s.energy_growth_max);
+        } else {
+            flagged.push((*c, s.status, s.energy_growth_max));
+        }
+    }
+    eprintln!("implicit q 5 and 20: largest ok energy rise {worst:.3e}; not ok {flagged:?}");
+    for (c, status, growth) in &flagged {
+        assert!(
+            c.rho_b == 0.9
+                && c.diameter == 0.01
+                && *status == Status::EnergyGrowth
+                && *growth < 5e-3,
+            "{c:?}: {status:?} {growth}"
+        );
+    }
+    assert!(flagged.len() <= 2, "{flagged:?}");
+}

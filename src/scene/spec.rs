@@ -453,7 +453,10 @@ pub struct RunSpec {
     /// ends the run (`slack_chatter`). Period-2 flipping is what an axial mode beyond the
     /// stability limit does once the tension-only law saturates it (energy then stays bounded,
     /// so the energy guard cannot see it); a resolved mode (period ≥ 2π/Ω_s ≈ 3 steps) breaks
-    /// the run within a few steps. 0 disables the guard.
+    /// the run within a few steps. Explicit modes only: the implicit mode steps far beyond the
+    /// limit on purpose, and its unresolved modes, damped by ρ_b per step, chatter while they
+    /// decay (at ρ_b = 0.9 the 384-segment tether flips for 16 steps at q = 20 and is within
+    /// 115 m of the reference Δapoapse). 0 disables the guard.
     #[serde(default = "default_chatter_steps")]
     pub slack_chatter_steps: u32,
 }
