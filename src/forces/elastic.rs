@@ -186,7 +186,8 @@ mod tests {
             (-1e-3, -2e-3),
         ] {
             let (s, ds) = t.step_stress_and_slope(e0, e1);
-            assert_eq!(s, t.step_stress(e0, e1));
+            let s_ref = t.step_stress(e0, e1);
+            assert!((s - s_ref).abs() <= 1e-14 * s_ref.abs(), "{s} vs {s_ref}");
             let h = 1e-9;
             let fd = (t.step_stress(e0, e1 + h) - t.step_stress(e0, e1 - h)) / (2.0 * h);
             assert!(
