@@ -490,3 +490,54 @@ fn implicit_mode_far_beyond_the_limit_keeps_energy_bounded_on_the_stability_grid
     }
     assert!(flagged.len() <= 2, "{flagged:?}");
 }
+
+#[test]
+fn extreme_scenes_beyond_the_limit_are_detected_except_a_barely_taut_slack_snap() {
+    // Every run at q = 1.1 of the five extreme specs, expanded by the campaign machinery as
+    // the binary does. Measured: all end non-ok except two slack-snap runs (one-pass, ρ_b = 0
+    // and 0.5), whose tether is barely taut (peak strain ~6e-4, a tenth of the design strain)
+    // and whose unstable mode has not grown within the 3000 s window (energy rise ~1e-4,
+    // Δapoapse within 1 m of the runs below the limit). Any other ok run is a regression.
+    use aerotether::campaign::{Campaign, expand::expand};
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/stability");
+    let mut ok_beyond = Vec::new();
+    let mut runs = 0;
+    for name in [
+        "slack_snap",
+        "periapse_20km",
+        "eccentric_e09",
+        "heavy_probe",
+        "tether_lengths",
+    ] {
+        let c = Campaign::from_file(&dir.join(format!("{name}.toml"))).expect("spec parses");
+        for id in 0..c.run_count {
+            let spec = expand(&c, id).spec.expect("valid run");
+            if spec.integrator.dt_limit_multiple != Some(1.1) {
+                continue;
+            }
+            runs += 1;
+            let s = run_scene(&Scene::build(&spec).unwrap(), &mut Workspace::new()).summary;
+            if s.status == Status::Ok {
+                ok_beyond.push((
+                    name,
+                    spec.integrator.mode,
+                    spec.integrator.rho_b,
+                    s.energy_growth_max,
+                    s.peak_strain,
+                ));
+            }
+        }
+    }
+    eprintln!("extreme scenes, q = 1.1: {runs} runs, ok {ok_beyond:?}");
+    assert_eq!(runs, 56);
+    for (name, mode, rho_b, growth, peak) in &ok_beyond {
+        assert!(
+            *name == "slack_snap"
+                && *mode == StepperMode::OnePass
+                && *rho_b <= 0.5
+                && *growth < 1e-3
+                && *peak < 1e-3,
+            "{name} {mode:?} rho_b {rho_b}: growth {growth}, peak strain {peak}"
+        );
+    }
+}
