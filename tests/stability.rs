@@ -495,7 +495,7 @@ fn implicit_mode_far_beyond_the_limit_keeps_energy_bounded_on_the_stability_grid
 fn extreme_scenes_beyond_the_limit_are_detected_except_a_barely_taut_slack_snap() {
     // Every run at q = 1.1 of the five extreme specs, expanded by the campaign machinery as
     // the binary does. Measured: all end non-ok except two slack-snap runs (one-pass, ρ_b = 0
-    // and 0.5), whose tether is barely taut (peak strain ~6e-4, a tenth of the design strain)
+    // and 0.5), whose tether is barely taut (peak strain ~6e-4, 1/50 of the design strain 0.03)
     // and whose unstable mode has not grown within the 3000 s window (energy rise ~1e-4,
     // Δapoapse within 1 m of the runs below the limit). Any other ok run is a regression.
     use aerotether::campaign::{Campaign, expand::expand};

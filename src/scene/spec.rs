@@ -461,11 +461,8 @@ pub struct RunSpec {
     pub slack_chatter_steps: u32,
 }
 
-/// Default of `run.slack_chatter_steps`.
-pub const CHATTER_DEFAULT: u32 = 8;
-
 fn default_chatter_steps() -> u32 {
-    CHATTER_DEFAULT
+    8
 }
 
 fn default_energy_guard() -> f64 {

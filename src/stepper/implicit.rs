@@ -9,19 +9,21 @@
 //! ```text
 //! M[(1 − α_m)a_{n+1} + α_m a_n] = F_grav(x_{n+1−α_f}) + F_aero(x_{n+1−α_f}, v_{n+1−α_f}) − F_int,
 //! x_{n+1−α_f} = x_n + (1 − α_f)Δx,  v_{n+1−α_f} = (1 − α_f)v_{n+1} + α_f v_n,
-//! F_int,j = −F_int,i = (A₀/l₀)·S(ε_n, ε_{n+1})·d_{n+1−α_f}         (element i → j)
+//! F_int,j = −F_int,i = (A₀/l₀)·S̃(ε_n, ε_{n+1})·d_{n+1−α_f}        (element i → j)
 //! ```
 //!
-//! with the Newmark updates of Eq. 4. The elastic force is the generalized energy-momentum form
-//! (Kuhl & Crisfield's idea, with the slack-safe step stress `S` of NUMERICS §4 in place of
-//! the stress at the mid-point configuration): its work over a step is the exact strain-energy
-//! change plus `−S(1/2 − α_f)|Δd|²A₀/l₀ ≤ 0`, so the tether never pumps energy, through slack
-//! included. (Forces at the configuration `x_{n+1−α_f}` do: they let the 96-segment tether
-//! gain energy at ρ_b ≥ 0.5, docs/stability.md.) At α_f = 1/2 this is the converged mode's
-//! force. It is solved for `a_{n+1}` by Newton's method with the exact tangent
-//! `(1 − α_m)M − ∂F/∂a_{n+1}`: the element block
-//! `β dt²·(A₀/l₀)[S(1 − α_f) I + (∂S/∂ε_{n+1}) d_{n+1−α_f} d_{n+1}ᵀ/l₀²]` (not symmetric through
-//! slack), the gravity Hessian, and the drag tangents (damping block, density gradient,
+//! with the Newmark updates of Eq. 4. The elastic force is a generalized energy-momentum form
+//! (Kuhl & Crisfield's idea): `S̃ = max(0, S(ε_n, ε_{n+1}) + θ(σ(ε_{n+1}) − σ(ε_n)))`,
+//! `θ = 1/2 − α_f`, with `S` the slack-safe step stress of NUMERICS §4 and `σ = E·max(ε, 0)`
+//! ([`crate::forces::elastic::ElasticTether::dissipative_step_stress`]). On a taut element it
+//! weights the end stresses by α_f, so the linearised scheme is Chung–Hulbert's. The work the
+//! tether absorbs over a step, `A₀l₀·S̃(ε_{n+1} − ε_n) + (A₀/l₀)·S̃θ|Δd|²`, is never below the
+//! strain-energy change, so the tether never pumps energy, through slack included. (Forces at
+//! the configuration `x_{n+1−α_f}` do: they let the 96-segment tether gain energy at
+//! ρ_b ≥ 0.5, docs/stability.md.) At α_f = 1/2 this is the converged mode's force. It is
+//! solved for `a_{n+1}` by Newton's method with the exact tangent `(1 − α_m)M − ∂F/∂a_{n+1}`:
+//! the element block `β dt²·(A₀/l₀)[S̃(1 − α_f) I + (∂S̃/∂ε_{n+1}) d_{n+1−α_f} d_{n+1}ᵀ/l₀²]`
+//! (not symmetric through slack), the gravity Hessian, and the drag tangents (damping block, density gradient,
 //! co-rotating wind). The tether is a chain, so the tangent is block-tridiagonal with 3×3 blocks
 //! and each Newton iteration is one O(N) block-Thomas solve. There is no stability limit: steps
 //! far beyond Eq. 9 damp the unresolved axial modes at the rate ρ_b per step.
@@ -173,7 +175,7 @@ impl<G: Gravity, A: Aero> Implicit<'_, G, A> {
                 let fj = (a_l * stress) * dg;
                 ws.f[e] += fj;
                 ws.f[e + 1] -= fj;
-                // ∂(A₀/l₀ S d_g)/∂Δd = A₀/l₀ [S(1 − α_f) I + S' d_g d_{n+1}ᵀ/l₀²] (not
+                // ∂(A₀/l₀ S̃ d_g)/∂Δd = A₀/l₀ [S̃(1 − α_f) I + S̃' d_g d_{n+1}ᵀ/l₀²] (not
                 // symmetric through slack); Δx depends on a_{n+1} through β dt².
                 let k = a_l
                     * (stress * one_af * Matrix3::identity() + (slope / l2) * dg * d1.transpose());
