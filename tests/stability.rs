@@ -174,17 +174,25 @@ fn dt_limit_multiple_is_validated_and_sets_the_step_against_the_exact_frequency(
 
 #[test]
 fn automatic_step_is_stable_on_every_stability_case() {
-    // (a) 5 segment counts × 3 diameters × 5 ρ_b × 2 modes at the automatic step
-    // (Ω_exact = 0.78…1.27), with the campaign's tight energy guard (1e-3). The converged mode
-    // is ok everywhere. The one-pass mode trips the tight guard on the 10 mm link at
-    // ρ_b ≥ 0.9 (8 cases, measured rise 1.02e-3…1.13e-3 of the internal energy): that link is
-    // 9x heavier than its end masses and goes slack at its ends, and the one-pass scheme is not
-    // energy-consistent through slack. Run 4x longer without the guard, the rise grows (to ~0.2)
-    // but stays finite and below the internal energy (the default guard's 1.0): a slack-driven
-    // energy error that grows sub-linearly in time (docs/stability.md), not an exponential
-    // instability.
-    let all = cases(&[StepperMode::OnePass, StepperMode::Converged], &[None]);
+    // (a) 5 segment counts × 3 diameters × 5 ρ_b × 2 modes at the automatic step, with the
+    // campaign's tight energy guard (1e-3 of the internal energy), plus the one-pass ramp of
+    // `IntegratorSpec::default_dt_safety` (ρ_b = 0.75, 0.8, 0.85) on the heavy 10 mm link:
+    // every run ends ok, at Ω_exact ≤ 0.83 of the mode's limit.
+    let mut all = cases(&[StepperMode::OnePass, StepperMode::Converged], &[None]);
+    for &(segments, _) in &SEGMENTS {
+        for rho_b in [0.75, 0.8, 0.85] {
+            all.push(Case {
+                segments,
+                diameter: 0.01,
+                rho_b,
+                mode: StepperMode::OnePass,
+                multiple: None,
+            });
+        }
+    }
+    assert_eq!(all.len(), 165);
     let mut bad = Vec::new();
+    let mut worst = f64::NEG_INFINITY;
     for c in &all {
         let s = run(c);
         let limit = match c.mode {
@@ -199,34 +207,50 @@ fn automatic_step_is_stable_on_every_stability_case() {
         if s.status != Status::Ok {
             bad.push((*c, s.status, s.energy_growth_max));
         }
+        worst = worst.max(s.energy_growth_max);
     }
-    eprintln!("automatic step, not ok: {bad:?}");
-    for (c, status, growth) in &bad {
-        assert!(
-            c.mode == StepperMode::OnePass
-                && c.diameter == 0.01
-                && c.rho_b >= 0.9
-                && *status == Status::EnergyGrowth
-                && *growth < 2e-3,
-            "{c:?}: {status:?} {growth}"
-        );
-        let mut sp = spec(c);
-        sp.run.energy_growth_limit = 0.0;
-        sp.run.duration_s = sp.run.duration_s.map(|d| 4.0 * d);
-        let long = run_scene(&Scene::build(&sp).unwrap(), &mut Workspace::new()).summary;
-        eprintln!(
-            "{c:?} guard off, 4x duration: {} rise {:.3e}",
-            long.status.as_str(),
-            long.energy_growth_max
-        );
-        assert_eq!(long.status, Status::Ok);
-        assert!(
-            long.energy_end.is_finite() && long.energy_growth_max < 1.0,
-            "{}",
-            long.energy_growth_max
-        );
-    }
-    assert!(bad.len() <= 10, "{bad:?}");
+    eprintln!("automatic step: largest energy rise {worst:.3e}, not ok: {bad:?}");
+    assert!(bad.is_empty(), "{bad:?}");
+}
+
+#[test]
+fn issue5_one_pass_at_weak_damping_needs_the_smaller_automatic_step_through_slack() {
+    // Why the one-pass automatic step falls to c = 0.45 at ρ_b ≥ 0.85: with the former default
+    // c = 0.9 for every mode, the 10 mm link (9x heavier than its end masses, its ends go
+    // slack) trips the 1e-3 energy guard at ρ_b = 0.9 for N = 6…384 (measured rise
+    // 1.02e-3…1.13e-3). That is a bounded energy error of the one-pass force through slack, not
+    // an exponential instability: 4x longer with the guard off the run stays finite and its
+    // rise stays below the internal energy (the default guard's 1.0).
+    let c = Case {
+        segments: 96,
+        diameter: 0.01,
+        rho_b: 0.9,
+        mode: StepperMode::OnePass,
+        multiple: None,
+    };
+    let mut old = spec(&c);
+    old.integrator.dt_safety = Some(0.9);
+    let s = run_scene(&Scene::build(&old).unwrap(), &mut Workspace::new()).summary;
+    eprintln!(
+        "c = 0.9: {} rise {:.3e}",
+        s.status.as_str(),
+        s.energy_growth_max
+    );
+    assert_eq!(s.status, Status::EnergyGrowth);
+    old.run.energy_growth_limit = 0.0;
+    old.run.duration_s = old.run.duration_s.map(|d| 4.0 * d);
+    let long = run_scene(&Scene::build(&old).unwrap(), &mut Workspace::new()).summary;
+    eprintln!(
+        "c = 0.9, guard off, 4x duration: {} rise {:.3e}",
+        long.status.as_str(),
+        long.energy_growth_max
+    );
+    assert_eq!(long.status, Status::Ok);
+    assert!(long.energy_end.is_finite() && long.energy_growth_max < 1.0);
+    // The default (c = 0.45 here) halves the step and ends ok.
+    let new = run(&c);
+    assert_eq!(new.status, Status::Ok, "{}", new.status_detail);
+    assert!(new.dt < 0.51 * s.dt, "{} vs {}", new.dt, s.dt);
 }
 
 #[test]
@@ -492,12 +516,13 @@ fn implicit_mode_far_beyond_the_limit_keeps_energy_bounded_on_the_stability_grid
 }
 
 #[test]
-fn extreme_scenes_beyond_the_limit_are_detected_except_a_barely_taut_slack_snap() {
+fn extreme_scenes_beyond_the_limit_are_detected() {
     // Every run at q = 1.1 of the five extreme specs, expanded by the campaign machinery as
-    // the binary does. Measured: all end non-ok except two slack-snap runs (one-pass, ρ_b = 0
-    // and 0.5), whose tether is barely taut (peak strain ~6e-4, 1/50 of the design strain 0.03)
-    // and whose unstable mode has not grown within the 3000 s window (energy rise ~1e-4,
-    // Δapoapse within 1 m of the runs below the limit). Any other ok run is a regression.
+    // the binary does, ends non-ok. Regression (issue 5): the slack-snap spec took q against
+    // the default design strain 0.03 while its tether is barely taut, and its window was
+    // 3000 s; two one-pass runs (ρ_b = 0, 0.5) then ended ok, their saturated unstable mode
+    // not yet grown. At the true limit (`dt_design_strain = 0`) and over 12 000 s the guard
+    // ends them at 8365 s and 5017 s (measured).
     use aerotether::campaign::{Campaign, expand::expand};
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/stability");
     let mut ok_beyond = Vec::new();
@@ -530,14 +555,71 @@ fn extreme_scenes_beyond_the_limit_are_detected_except_a_barely_taut_slack_snap(
     }
     eprintln!("extreme scenes, q = 1.1: {runs} runs, ok {ok_beyond:?}");
     assert_eq!(runs, 56);
-    for (name, mode, rho_b, growth, peak) in &ok_beyond {
-        assert!(
-            *name == "slack_snap"
-                && *mode == StepperMode::OnePass
-                && *rho_b <= 0.5
-                && *growth < 1e-3
-                && *peak < 1e-3,
-            "{name} {mode:?} rho_b {rho_b}: growth {growth}, peak strain {peak}"
-        );
+    assert!(ok_beyond.is_empty(), "{ok_beyond:?}");
+}
+
+#[test]
+fn automatic_step_on_the_extreme_scenes() {
+    // The five extreme specs at the automatic step (their `dt_limit_multiple` and the paper
+    // scene's explicit `dt_safety = 0.9` removed, so the mode's default applies), energy guard
+    // 1e-3. Measured: converged ok in every run except the physical `surface_impact` of the
+    // probe braked into the ground at nominal density, and one corrector failure (ρ_b = 0 in
+    // that deep pass, 50-pass cap) that the step-halving retry turns into the same impact.
+    // One-pass at ρ_b ≤ 0.5: ok or that impact. One-pass at ρ_b ≥ 0.9: `energy_growth` on the
+    // slack-snap, 20 km, e = 0.9 and 1 km scenes (rise just past 1e-3 when the guard trips):
+    // the bounded slack energy error of the one-pass force (docs/stability.md), which a
+    // halved step does not remove (c = 0.45 already) and the converged mode does.
+    use aerotether::campaign::{Campaign, expand::expand};
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/stability");
+    let mut weak_one_pass_failures = 0;
+    let mut runs = 0;
+    for name in [
+        "slack_snap",
+        "periapse_20km",
+        "eccentric_e09",
+        "heavy_probe",
+        "tether_lengths",
+    ] {
+        let c = Campaign::from_file(&dir.join(format!("{name}.toml"))).expect("spec parses");
+        for id in 0..c.run_count {
+            let mut spec = expand(&c, id).spec.expect("valid run");
+            if spec.integrator.dt_limit_multiple != Some(0.5) {
+                continue;
+            }
+            spec.integrator.dt_limit_multiple = None;
+            spec.integrator.dt_safety = None;
+            runs += 1;
+            let (mode, rho_b) = (spec.integrator.mode, spec.integrator.rho_b);
+            let s = run_scene(&Scene::build(&spec).unwrap(), &mut Workspace::new()).summary;
+            let what = format!(
+                "{name} {mode:?} rho_b {rho_b}: {} ({}), rise {:.3e}",
+                s.status.as_str(),
+                s.status_detail,
+                s.energy_growth_max
+            );
+            match s.status {
+                Status::Ok | Status::SurfaceImpact => {}
+                Status::CorrectorFailed if mode == StepperMode::Converged => {
+                    spec.integrator.max_step_halvings = 2;
+                    let r = run_scene(&Scene::build(&spec).unwrap(), &mut Workspace::new());
+                    let r = r.summary;
+                    assert!(
+                        matches!(r.status, Status::Ok | Status::SurfaceImpact),
+                        "{what}; with retry {}",
+                        r.status.as_str()
+                    );
+                    eprintln!("{what}; with 2 halvings: {}", r.status.as_str());
+                }
+                Status::EnergyGrowth if mode == StepperMode::OnePass && rho_b >= 0.9 => {
+                    assert!(s.energy_growth_max < 2e-3, "{what}");
+                    weak_one_pass_failures += 1;
+                    eprintln!("{what}");
+                }
+                _ => panic!("{what}"),
+            }
+        }
     }
+    assert_eq!(runs, 56);
+    eprintln!("one-pass rho_b >= 0.9 energy_growth: {weak_one_pass_failures} of 14");
+    assert!(weak_one_pass_failures <= 10);
 }

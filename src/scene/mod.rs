@@ -261,7 +261,9 @@ impl Scene {
                 };
                 q * lim / omega_exact
             }
-            (None, None) => spec.integrator.dt_safety * std::f64::consts::SQRT_2 / omega_max,
+            (None, None) => {
+                spec.integrator.effective_dt_safety() * std::f64::consts::SQRT_2 / omega_max
+            }
         };
         let steps = (duration / dt_wanted).ceil().max(1.0);
         if steps > 1e12 {

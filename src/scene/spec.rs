@@ -359,9 +359,10 @@ pub struct IntegratorSpec {
     /// ([`crate::stepper::spectrum`]), not the Gershgorin bound. Exclusive with `dt_s`; when
     /// neither is given the step is automatic.
     pub dt_limit_multiple: Option<f64>,
-    /// Safety factor c of the automatic step `dt = c·√2/ω_max`, 0 < c.
-    #[serde(default = "default_safety")]
-    pub dt_safety: f64,
+    /// Safety factor c of the automatic step `dt = c·√2/ω_max`, 0 < c. When absent it is
+    /// [`IntegratorSpec::default_dt_safety`] of the mode and ρ_b.
+    #[serde(default)]
+    pub dt_safety: Option<f64>,
     /// Strain assumed in the stiffness bound `k ≈ (E A/l)(1 + 3ε)` of the automatic step.
     #[serde(default = "default_design_strain")]
     pub dt_design_strain: f64,
@@ -391,9 +392,6 @@ fn default_mode() -> StepperMode {
 fn default_rho_b() -> f64 {
     0.9
 }
-fn default_safety() -> f64 {
-    0.9
-}
 fn default_design_strain() -> f64 {
     0.03
 }
@@ -407,6 +405,36 @@ fn default_floor() -> f64 {
     1e-9
 }
 
+impl IntegratorSpec {
+    /// The safety factor c of the automatic step when `dt_safety` is not given: 0.9 (Ω = ω_max·dt
+    /// ≤ 0.9·√2 = 1.27 on the Gershgorin bound, below Ω_b(0) of NUMERICS §2 at every ρ_b), except
+    /// in the one-pass mode at weak numerical damping, where it falls linearly from 0.9 at
+    /// ρ_b = 0.75 to 0.45 at ρ_b ≥ 0.85.
+    ///
+    /// Why (measured, `docs/stability.md` "Automatic step"): the one-pass force (elastic and
+    /// gravity at the predictor) is not energy-consistent through slack/taut transitions, and
+    /// below ρ_b ≈ 0.75 the scheme's own dissipation hides that. On the stability grid's heavy
+    /// 10 mm link (up to 6300 slack events per run) the energy rise at c = 0.9 is 1.4e-4 of the
+    /// internal energy at ρ_b = 0.75, 1.0e-3 at 0.8 and 1.1e-3 at 0.85–1; at c = 0.45 it is
+    /// 2.2e-4 (ρ_b = 0.85) to 3.6e-4 (ρ_b = 1), under the grid's 1e-3 guard.
+    pub fn default_dt_safety(mode: StepperMode, rho_b: f64) -> f64 {
+        match mode {
+            StepperMode::OnePass => {
+                let w = ((rho_b - 0.75) / 0.10).clamp(0.0, 1.0);
+                0.9 - 0.45 * w
+            }
+            StepperMode::Converged | StepperMode::Implicit => 0.9,
+        }
+    }
+
+    /// The safety factor c of the automatic step: `dt_safety` when given, else
+    /// [`IntegratorSpec::default_dt_safety`].
+    pub fn effective_dt_safety(&self) -> f64 {
+        self.dt_safety
+            .unwrap_or_else(|| Self::default_dt_safety(self.mode, self.rho_b))
+    }
+}
+
 impl Default for IntegratorSpec {
     fn default() -> Self {
         IntegratorSpec {
@@ -414,7 +442,7 @@ impl Default for IntegratorSpec {
             rho_b: default_rho_b(),
             dt_s: None,
             dt_limit_multiple: None,
-            dt_safety: default_safety(),
+            dt_safety: None,
             dt_design_strain: default_design_strain(),
             tolerance: default_tol(),
             max_iterations: default_max_iter(),
@@ -644,7 +672,9 @@ impl SceneSpec {
                 "an integer from 0 to 20",
             ));
         }
-        check::positive("integrator.dt_safety", i.dt_safety)?;
+        if let Some(c) = i.dt_safety {
+            check::positive("integrator.dt_safety", c)?;
+        }
         check::non_negative("integrator.dt_design_strain", i.dt_design_strain)?;
         if !(i.tolerance > 0.0 && i.tolerance < 1.0) {
             return Err(SpecError::new(
