@@ -78,6 +78,40 @@ fn run(c: &Case) -> RunSummary {
     run_scene(&scene, &mut Workspace::new()).summary
 }
 
+fn one_pass_at_the_automatic_step(segments: i64, diameter: f64, rho_b: f64) -> Case {
+    Case {
+        segments,
+        diameter,
+        rho_b,
+        mode: StepperMode::OnePass,
+        multiple: None,
+    }
+}
+
+/// The runs of the five extreme specs (expanded by the campaign machinery, as the binary does)
+/// at the step multiple `q`, each with its spec's name.
+fn extreme_runs(q: f64) -> Vec<(&'static str, SceneSpec)> {
+    use aerotether::campaign::{Campaign, expand::expand};
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/stability");
+    let mut out = Vec::new();
+    for name in [
+        "slack_snap",
+        "periapse_20km",
+        "eccentric_e09",
+        "heavy_probe",
+        "tether_lengths",
+    ] {
+        let c = Campaign::from_file(&dir.join(format!("{name}.toml"))).expect("spec parses");
+        for id in 0..c.run_count {
+            let spec = expand(&c, id).spec.expect("valid run");
+            if spec.integrator.dt_limit_multiple == Some(q) {
+                out.push((name, spec));
+            }
+        }
+    }
+    out
+}
+
 fn cases(modes: &[StepperMode], multiples: &[Option<f64>]) -> Vec<Case> {
     let mut out = Vec::new();
     for &(segments, _) in &SEGMENTS {
@@ -181,13 +215,7 @@ fn automatic_step_is_stable_on_every_stability_case() {
     let mut all = cases(&[StepperMode::OnePass, StepperMode::Converged], &[None]);
     for &(segments, _) in &SEGMENTS {
         for rho_b in [0.75, 0.8, 0.85] {
-            all.push(Case {
-                segments,
-                diameter: 0.01,
-                rho_b,
-                mode: StepperMode::OnePass,
-                multiple: None,
-            });
+            all.push(one_pass_at_the_automatic_step(segments, 0.01, rho_b));
         }
     }
     assert_eq!(all.len(), 165);
@@ -221,13 +249,7 @@ fn issue5_one_pass_at_weak_damping_needs_the_smaller_automatic_step_through_slac
     // 1.02e-3…1.13e-3). That is a bounded energy error of the one-pass force through slack, not
     // an exponential instability: 4x longer with the guard off the run stays finite and its
     // rise stays below the internal energy (the default guard's 1.0).
-    let c = Case {
-        segments: 96,
-        diameter: 0.01,
-        rho_b: 0.9,
-        mode: StepperMode::OnePass,
-        multiple: None,
-    };
+    let c = one_pass_at_the_automatic_step(96, 0.01, 0.9);
     let mut old = spec(&c);
     old.integrator.dt_safety = Some(0.9);
     let s = run_scene(&Scene::build(&old).unwrap(), &mut Workspace::new()).summary;
@@ -523,38 +545,25 @@ fn extreme_scenes_beyond_the_limit_are_detected() {
     // 3000 s; two one-pass runs (ρ_b = 0, 0.5) then ended ok, their saturated unstable mode
     // not yet grown. At the true limit (`dt_design_strain = 0`) and over 12 000 s the guard
     // ends them at 8365 s and 5017 s (measured).
-    use aerotether::campaign::{Campaign, expand::expand};
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/stability");
+    let runs = extreme_runs(1.1);
     let mut ok_beyond = Vec::new();
-    let mut runs = 0;
-    for name in [
-        "slack_snap",
-        "periapse_20km",
-        "eccentric_e09",
-        "heavy_probe",
-        "tether_lengths",
-    ] {
-        let c = Campaign::from_file(&dir.join(format!("{name}.toml"))).expect("spec parses");
-        for id in 0..c.run_count {
-            let spec = expand(&c, id).spec.expect("valid run");
-            if spec.integrator.dt_limit_multiple != Some(1.1) {
-                continue;
-            }
-            runs += 1;
-            let s = run_scene(&Scene::build(&spec).unwrap(), &mut Workspace::new()).summary;
-            if s.status == Status::Ok {
-                ok_beyond.push((
-                    name,
-                    spec.integrator.mode,
-                    spec.integrator.rho_b,
-                    s.energy_growth_max,
-                    s.peak_strain,
-                ));
-            }
+    for (name, spec) in &runs {
+        let s = run_scene(&Scene::build(spec).unwrap(), &mut Workspace::new()).summary;
+        if s.status == Status::Ok {
+            ok_beyond.push((
+                name,
+                spec.integrator.mode,
+                spec.integrator.rho_b,
+                s.energy_growth_max,
+                s.peak_strain,
+            ));
         }
     }
-    eprintln!("extreme scenes, q = 1.1: {runs} runs, ok {ok_beyond:?}");
-    assert_eq!(runs, 56);
+    eprintln!(
+        "extreme scenes, q = 1.1: {} runs, ok {ok_beyond:?}",
+        runs.len()
+    );
+    assert_eq!(runs.len(), 56);
     assert!(ok_beyond.is_empty(), "{ok_beyond:?}");
 }
 
@@ -569,54 +578,39 @@ fn automatic_step_on_the_extreme_scenes() {
     // slack-snap, 20 km, e = 0.9 and 1 km scenes (rise just past 1e-3 when the guard trips):
     // the bounded slack energy error of the one-pass force (docs/stability.md), which a
     // halved step does not remove (c = 0.45 already) and the converged mode does.
-    use aerotether::campaign::{Campaign, expand::expand};
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns/stability");
     let mut weak_one_pass_failures = 0;
     let mut runs = 0;
-    for name in [
-        "slack_snap",
-        "periapse_20km",
-        "eccentric_e09",
-        "heavy_probe",
-        "tether_lengths",
-    ] {
-        let c = Campaign::from_file(&dir.join(format!("{name}.toml"))).expect("spec parses");
-        for id in 0..c.run_count {
-            let mut spec = expand(&c, id).spec.expect("valid run");
-            if spec.integrator.dt_limit_multiple != Some(0.5) {
-                continue;
+    for (name, mut spec) in extreme_runs(0.5) {
+        spec.integrator.dt_limit_multiple = None;
+        spec.integrator.dt_safety = None;
+        runs += 1;
+        let (mode, rho_b) = (spec.integrator.mode, spec.integrator.rho_b);
+        let s = run_scene(&Scene::build(&spec).unwrap(), &mut Workspace::new()).summary;
+        let what = format!(
+            "{name} {mode:?} rho_b {rho_b}: {} ({}), rise {:.3e}",
+            s.status.as_str(),
+            s.status_detail,
+            s.energy_growth_max
+        );
+        match s.status {
+            Status::Ok | Status::SurfaceImpact => {}
+            Status::CorrectorFailed if mode == StepperMode::Converged => {
+                spec.integrator.max_step_halvings = 2;
+                let r = run_scene(&Scene::build(&spec).unwrap(), &mut Workspace::new());
+                let r = r.summary;
+                assert!(
+                    matches!(r.status, Status::Ok | Status::SurfaceImpact),
+                    "{what}; with retry {}",
+                    r.status.as_str()
+                );
+                eprintln!("{what}; with 2 halvings: {}", r.status.as_str());
             }
-            spec.integrator.dt_limit_multiple = None;
-            spec.integrator.dt_safety = None;
-            runs += 1;
-            let (mode, rho_b) = (spec.integrator.mode, spec.integrator.rho_b);
-            let s = run_scene(&Scene::build(&spec).unwrap(), &mut Workspace::new()).summary;
-            let what = format!(
-                "{name} {mode:?} rho_b {rho_b}: {} ({}), rise {:.3e}",
-                s.status.as_str(),
-                s.status_detail,
-                s.energy_growth_max
-            );
-            match s.status {
-                Status::Ok | Status::SurfaceImpact => {}
-                Status::CorrectorFailed if mode == StepperMode::Converged => {
-                    spec.integrator.max_step_halvings = 2;
-                    let r = run_scene(&Scene::build(&spec).unwrap(), &mut Workspace::new());
-                    let r = r.summary;
-                    assert!(
-                        matches!(r.status, Status::Ok | Status::SurfaceImpact),
-                        "{what}; with retry {}",
-                        r.status.as_str()
-                    );
-                    eprintln!("{what}; with 2 halvings: {}", r.status.as_str());
-                }
-                Status::EnergyGrowth if mode == StepperMode::OnePass && rho_b >= 0.9 => {
-                    assert!(s.energy_growth_max < 2e-3, "{what}");
-                    weak_one_pass_failures += 1;
-                    eprintln!("{what}");
-                }
-                _ => panic!("{what}"),
+            Status::EnergyGrowth if mode == StepperMode::OnePass && rho_b >= 0.9 => {
+                assert!(s.energy_growth_max < 2e-3, "{what}");
+                weak_one_pass_failures += 1;
+                eprintln!("{what}");
             }
+            _ => panic!("{what}"),
         }
     }
     assert_eq!(runs, 56);
