@@ -210,11 +210,11 @@ fn dt_limit_multiple_is_validated_and_sets_the_step_against_the_exact_frequency(
 fn automatic_step_is_stable_on_every_stability_case() {
     // (a) 5 segment counts × 3 diameters × 5 ρ_b × 2 modes at the automatic step, with the
     // campaign's tight energy guard (1e-3 of the internal energy), plus the one-pass ramp of
-    // `IntegratorSpec::default_dt_safety` (ρ_b = 0.75, 0.8, 0.85) on the heavy 10 mm link:
+    // `IntegratorSpec::default_dt_safety` (ρ_b = 0.62, 0.65, 0.68) on the heavy 10 mm link:
     // every run ends ok, at Ω_exact ≤ 0.83 of the mode's limit.
     let mut all = cases(&[StepperMode::OnePass, StepperMode::Converged], &[None]);
     for &(segments, _) in &SEGMENTS {
-        for rho_b in [0.75, 0.8, 0.85] {
+        for rho_b in [0.62, 0.65, 0.68] {
             all.push(one_pass_at_the_automatic_step(segments, 0.01, rho_b));
         }
     }
@@ -243,12 +243,12 @@ fn automatic_step_is_stable_on_every_stability_case() {
 
 #[test]
 fn issue5_one_pass_at_weak_damping_needs_the_smaller_automatic_step_through_slack() {
-    // Why the one-pass automatic step falls to c = 0.45 at ρ_b ≥ 0.85: with the former default
+    // Why the one-pass automatic step falls to c = 0.1 above ρ_b = 0.7: with the former default
     // c = 0.9 for every mode, the 10 mm link (9x heavier than its end masses, its ends go
     // slack) trips the 1e-3 energy guard at ρ_b = 0.9 for N = 6…384 (measured rise
-    // 1.02e-3…1.13e-3). That is a bounded energy error of the one-pass force through slack, not
-    // an exponential instability: 4x longer with the guard off the run stays finite and its
-    // rise stays below the internal energy (the default guard's 1.0).
+    // 1.02e-3…1.13e-3). On this scene the error is bounded in time: 4x longer with the guard
+    // off the run stays finite and its rise stays below the internal energy (the default
+    // guard's 1.0). (On the 1 km extreme scene it is not: see docs/stability.md.)
     let c = one_pass_at_the_automatic_step(96, 0.01, 0.9);
     let mut old = spec(&c);
     old.integrator.dt_safety = Some(0.9);
@@ -269,10 +269,10 @@ fn issue5_one_pass_at_weak_damping_needs_the_smaller_automatic_step_through_slac
     );
     assert_eq!(long.status, Status::Ok);
     assert!(long.energy_end.is_finite() && long.energy_growth_max < 1.0);
-    // The default (c = 0.45 here) halves the step and ends ok.
+    // The default (c = 0.1 here) ends ok.
     let new = run(&c);
     assert_eq!(new.status, Status::Ok, "{}", new.status_detail);
-    assert!(new.dt < 0.51 * s.dt, "{} vs {}", new.dt, s.dt);
+    assert!(new.dt < 0.12 * s.dt, "{} vs {}", new.dt, s.dt);
 }
 
 #[test]
@@ -571,15 +571,13 @@ fn extreme_scenes_beyond_the_limit_are_detected() {
 fn automatic_step_on_the_extreme_scenes() {
     // The five extreme specs at the automatic step (their `dt_limit_multiple` and the paper
     // scene's explicit `dt_safety = 0.9` removed, so the mode's default applies), energy guard
-    // 1e-3. Measured: converged ok in every run except the physical `surface_impact` of the
-    // probe braked into the ground at nominal density, and one corrector failure (ρ_b = 0 in
-    // that deep pass, 50-pass cap) that the step-halving retry turns into the same impact.
-    // One-pass at ρ_b ≤ 0.5: ok or that impact. One-pass at ρ_b ≥ 0.9: `energy_growth` on the
-    // slack-snap, 20 km, e = 0.9 and 1 km scenes (rise just past 1e-3 when the guard trips):
-    // the bounded slack energy error of the one-pass force (docs/stability.md), which a
-    // halved step does not remove (c = 0.45 already) and the converged mode does.
-    let mut weak_one_pass_failures = 0;
+    // 1e-3. Measured: every run ok except the physical `surface_impact` of the probe braked
+    // into the ground at nominal density, and one converged corrector failure (ρ_b = 0 in that
+    // deep pass, 50-pass cap) that the step-halving retry turns into the same impact. Before
+    // the one-pass default fell to c = 0.1 above ρ_b = 0.7, 8 of the 14 one-pass runs at
+    // ρ_b ≥ 0.9 ended `energy_growth` here (at c = 0.9 and at 0.45 alike).
     let mut runs = 0;
+    let mut worst = f64::NEG_INFINITY;
     for (name, mut spec) in extreme_runs(0.5) {
         spec.integrator.dt_limit_multiple = None;
         spec.integrator.dt_safety = None;
@@ -592,6 +590,9 @@ fn automatic_step_on_the_extreme_scenes() {
             s.status_detail,
             s.energy_growth_max
         );
+        if s.status == Status::Ok {
+            worst = worst.max(s.energy_growth_max);
+        }
         match s.status {
             Status::Ok | Status::SurfaceImpact => {}
             Status::CorrectorFailed if mode == StepperMode::Converged => {
@@ -605,15 +606,10 @@ fn automatic_step_on_the_extreme_scenes() {
                 );
                 eprintln!("{what}; with 2 halvings: {}", r.status.as_str());
             }
-            Status::EnergyGrowth if mode == StepperMode::OnePass && rho_b >= 0.9 => {
-                assert!(s.energy_growth_max < 2e-3, "{what}");
-                weak_one_pass_failures += 1;
-                eprintln!("{what}");
-            }
             _ => panic!("{what}"),
         }
     }
     assert_eq!(runs, 56);
-    eprintln!("one-pass rho_b >= 0.9 energy_growth: {weak_one_pass_failures} of 14");
-    assert!(weak_one_pass_failures <= 10);
+    eprintln!("extreme scenes at the automatic step: largest energy rise {worst:.3e}");
+    assert!(worst.is_finite() && worst < 1e-3, "{worst}");
 }

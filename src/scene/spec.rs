@@ -408,20 +408,23 @@ fn default_floor() -> f64 {
 impl IntegratorSpec {
     /// The safety factor c of the automatic step when `dt_safety` is not given: 0.9 (Ω = ω_max·dt
     /// ≤ 0.9·√2 = 1.27 on the Gershgorin bound, below Ω_b(0) of NUMERICS §2 at every ρ_b), except
-    /// in the one-pass mode at weak numerical damping, where it falls linearly from 0.9 at
-    /// ρ_b = 0.75 to 0.45 at ρ_b ≥ 0.85.
+    /// in the one-pass mode at weak numerical damping: 0.9 up to ρ_b = 0.6, falling
+    /// geometrically to 0.1 at ρ_b = 0.7, and 0.1 above.
     ///
     /// Why (measured, `docs/stability.md` "Automatic step"): the one-pass force (elastic and
-    /// gravity at the predictor) is not energy-consistent through slack/taut transitions, and
-    /// below ρ_b ≈ 0.75 the scheme's own dissipation hides that. On the stability grid's heavy
-    /// 10 mm link (up to 6300 slack events per run) the energy rise at c = 0.9 is 1.4e-4 of the
-    /// internal energy at ρ_b = 0.75, 1.0e-3 at 0.8 and 1.1e-3 at 0.85–1; at c = 0.45 it is
-    /// 2.2e-4 (ρ_b = 0.85) to 3.6e-4 (ρ_b = 1), under the grid's 1e-3 guard.
+    /// gravity at the predictor) is not energy-consistent through slack/taut transitions. Up to
+    /// ρ_b = 0.6 the scheme's own dissipation hides that at every c tried (0.1–0.9) on the
+    /// stability grid and the five extreme scenes; above it, snap-taut events drive an energy
+    /// growth (on the 1 km tether at ρ_b = 1, c = 0.9: 155 times the guard's energy scale by
+    /// 4000 s, strain 0.49) that shrinks with the step, and c = 0.1 is the largest factor
+    /// tried at which every one of those scenes stays under the grid's 1e-3 guard (largest rise
+    /// 3.9e-4). At c = 0.1 one-pass costs 1–5× the converged mode at c = 0.9 on those scenes:
+    /// for speed through slack, use one-pass at ρ_b ≤ 0.6.
     pub fn default_dt_safety(mode: StepperMode, rho_b: f64) -> f64 {
         match mode {
             StepperMode::OnePass => {
-                let w = ((rho_b - 0.75) / 0.10).clamp(0.0, 1.0);
-                0.9 - 0.45 * w
+                let w = ((rho_b - 0.6) / 0.1).clamp(0.0, 1.0);
+                0.9 * (0.1f64 / 0.9).powf(w)
             }
             StepperMode::Converged | StepperMode::Implicit => 0.9,
         }
