@@ -574,8 +574,8 @@ fn automatic_step_on_the_extreme_scenes() {
     // 1e-3. Measured: every run ok except the physical `surface_impact` of the probe braked
     // into the ground at nominal density, and one converged corrector failure (ρ_b = 0 in that
     // deep pass, 50-pass cap) that the step-halving retry turns into the same impact. Before
-    // the one-pass default fell to c = 0.1 above ρ_b = 0.7, 8 of the 14 one-pass runs at
-    // ρ_b ≥ 0.9 ended `energy_growth` here (at c = 0.9 and at 0.45 alike).
+    // the one-pass default fell to c = 0.1 above ρ_b = 0.7, 10 of the 14 one-pass runs at
+    // ρ_b ≥ 0.9 ended `energy_growth` here at c = 0.9, and 8 at c = 0.45.
     let mut runs = 0;
     let mut worst = f64::NEG_INFINITY;
     for (name, mut spec) in extreme_runs(0.5) {

@@ -416,7 +416,7 @@ impl IntegratorSpec {
     /// ρ_b = 0.6 the scheme's own dissipation hides that at every c tried (0.1–0.9) on the
     /// stability grid and the five extreme scenes; above it, snap-taut events drive an energy
     /// growth (on the 1 km tether at ρ_b = 1, c = 0.9: 155 times the guard's energy scale by
-    /// 4000 s, strain 0.49) that shrinks with the step, and c = 0.1 is the largest factor
+    /// 4000 s, strain 0.50) that shrinks with the step, and c = 0.1 is the largest factor
     /// tried at which every one of those scenes stays under the grid's 1e-3 guard (largest rise
     /// 3.9e-4). At c = 0.1 one-pass costs 1–5× the converged mode at c = 0.9 on those scenes:
     /// for speed through slack, use one-pass at ρ_b ≤ 0.6.
