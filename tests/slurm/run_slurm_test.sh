@@ -600,7 +600,7 @@ run_aerotether() {
     ((rc == 0)) || die "aerotether campaign failed with exit code $rc"
 
     log "comparing tables"
-    python3 "$SCRIPT_DIR/compare_tables.py" "$TMP/array" "$TMP/single" ||
+    python3 "$SCRIPT_DIR/../../scripts/compare_tables.py" "$TMP/array" "$TMP/single" ||
         die "sharded and single-process tables differ"
 }
 
