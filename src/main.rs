@@ -15,6 +15,7 @@ use aerotether::run::run_scene;
 use aerotether::scene::{Scene, SceneSpec, paths};
 use aerotether::sizing::SizeArgs;
 use aerotether::stepper::Workspace;
+use aerotether::table::schema::SummaryLayout;
 use aerotether::table::{self, Table};
 use aerotether::target::TargetArgs;
 use clap::{Args, Parser, Subcommand};
@@ -152,7 +153,7 @@ fn cmd_run(a: &RunArgs) -> Result<u8, Error> {
     let spec_value = toml::Value::try_from(&spec)
         .map_err(|e| Error::Io(format!("cannot write the scene as TOML: {e}")))?;
     let (specs, row) =
-        table::params::scene_row(&spec.name, &spec_value, &[], &spec.run.snap_windows_s, s);
+        table::params::scene_row(&spec.name, &spec_value, &[], &SummaryLayout::of(&spec), s);
     let mut t = Table::new(specs);
     t.push_row(row);
     let meta = vec![(
@@ -251,4 +252,49 @@ fn print_summary(s: &aerotether::run::RunSummary, scene: &Scene) {
         "tether line rate       {:.3e} -> {:.3e} rad/s; tether mass {:.1} kg, {} nodes",
         s.tether_rate_start, s.tether_rate_end, scene.tether_mass, s.nodes
     );
+    if let Some(a) = &s.assessment {
+        print_assessment(s, a, &scene.snap_windows_s);
+    }
+}
+
+/// The error estimates, accuracy target and spreads of an assessed run (issue 15).
+fn print_assessment(
+    s: &aerotether::run::RunSummary,
+    a: &aerotether::observe::Assessment,
+    w: &[f64],
+) {
+    use aerotether::run::assess::Estimated;
+    if let Some(met) = a.accuracy_met {
+        println!(
+            "accuracy target        {} after {} step halvings ({} runs)",
+            if met { "met" } else { "NOT MET" },
+            a.refinements,
+            a.runs
+        );
+    } else {
+        println!("assessment             {} runs", a.runs);
+    }
+    for (i, q) in Estimated::all(w).into_iter().enumerate() {
+        let v = q.value(s);
+        let est = a.error_est.as_ref().map(|e| e[i]);
+        let spread = a.spread.as_ref().map(|e| e[i]);
+        if v.is_nan() && est.is_none_or(f64::is_nan) {
+            continue;
+        }
+        let rel = |e: f64| {
+            if v != 0.0 && e.is_finite() {
+                format!(" ({:.2e} rel)", e / v.abs())
+            } else {
+                String::new()
+            }
+        };
+        let mut line = format!("  {:<24} {v:.6e}", q.name(w));
+        if let Some(e) = est {
+            line.push_str(&format!("  error est {e:.2e}{}", rel(e)));
+        }
+        if let Some(d) = spread {
+            line.push_str(&format!("  spread {d:.2e}{}", rel(d)));
+        }
+        println!("{line}");
+    }
 }

@@ -59,6 +59,15 @@ pub fn six_segment_vacuum() -> SceneSpec {
 }
 
 impl SceneSpec {
+    /// The same scene as one plain run at its own step: no error estimate, accuracy target or
+    /// replicas (tests of the stepper at a given step).
+    pub fn single_run(mut self) -> Self {
+        self.integrator.error_estimate = false;
+        self.integrator.accuracy = 0.0;
+        self.run.sensitivity_replicas = 0;
+        self
+    }
+
     /// The same scene over `duration_s` seconds.
     pub fn with_duration(mut self, duration_s: f64) -> Self {
         self.run.duration_s = Some(duration_s);

@@ -7,7 +7,7 @@
 use aerotether::V3;
 use aerotether::forces::drag::NoAero;
 use aerotether::problems;
-use aerotether::run::{Status, run_scene};
+use aerotether::run::{Status, run_single};
 use aerotether::scene::{GravityChoice, Scene, SceneSpec};
 use aerotether::stepper::StepperMode;
 use aerotether::stepper::Workspace;
@@ -42,7 +42,7 @@ fn final_error(spec: &SceneSpec, mode: StepperMode, rho_b: f64, dt: f64, referen
     s.integrator.tolerance = 1e-13;
     let scene = Scene::build(&s).expect("scene builds");
     let mut ws = Workspace::new();
-    let out = run_scene(&scene, &mut ws);
+    let out = run_single(&scene, &mut ws);
     assert_eq!(
         out.summary.status,
         Status::Ok,

@@ -180,7 +180,7 @@ fn delta_apoapse_and_pass_strain_are_well_conditioned_whole_run_peaks_are_not() 
     // ~2.6e-3; measured 5.4e-3 and 2.4e-3). A well-conditioned integer does not move at all under
     // 1 µm: at least one slack count differs (measured: three, by 4 to 10 events; one of the four
     // is equal, so more is not asserted).
-    let base = run(&problems::paper_aerobraking());
+    let base = run(&problems::paper_aerobraking().single_run());
     let rel = |a: f64, b: f64| ((a - b) / a).abs();
     let d0 = base.apoapse_end - base.apoapse_start;
     let mut largest_whole_run = 0.0f64;
@@ -194,7 +194,8 @@ fn delta_apoapse_and_pass_strain_are_well_conditioned_whole_run_peaks_are_not() 
         let moved = run(&scene_with(
             problems::PAPER_AEROBRAKING,
             &[("orbit.periapse_altitude_m", altitude)],
-        ));
+        )
+        .single_run());
         let d1 = moved.apoapse_end - moved.apoapse_start;
         let apoapse = rel(d0, d1);
         let in_pass = rel(base.peak_strain_pass, moved.peak_strain_pass);

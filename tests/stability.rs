@@ -528,6 +528,7 @@ fn one_pass_on_the_aerobraking_tether_has_a_bounded_energy_error_not_an_instabil
                 ("run.energy_growth_limit", guard),
             ],
         )
+        .single_run()
     };
     let go = |s: SceneSpec| run_scene(&Scene::build(&s).unwrap(), &mut Workspace::new()).summary;
     let nominal = go(sp("96", "13968.0", "1.0"));

@@ -29,7 +29,7 @@ fn scene(mode: StepperMode, overrides: &[(&str, &str)]) -> Scene {
         ("integrator.mode", mode.as_str()),
     ];
     over.extend_from_slice(overrides);
-    Scene::build(&scene_with(PAPER_AEROBRAKING, &over)).expect("scene builds")
+    Scene::build(&scene_with(PAPER_AEROBRAKING, &over).single_run()).expect("scene builds")
 }
 
 /// Allocations made by `steps` calls of `step` after `warm_up` steps.

@@ -34,7 +34,7 @@ use crate::run::run_scene;
 use crate::scene::Scene;
 use crate::stepper::Workspace;
 use crate::table::params;
-use crate::table::schema::summary_values;
+use crate::table::schema::{SummaryLayout, summary_values};
 use crate::table::{DType, Table, Value};
 
 /// Status of a run whose parameters do not make a valid scene.
@@ -186,6 +186,17 @@ pub fn run_one(c: &Campaign, run_id: u64, ws: &mut Workspace) -> Vec<Value> {
     };
     match scene {
         Err(e) => status_row(c, &p, STATUS_INVALID, &e.to_string()),
+        Ok(_)
+            if p.spec
+                .as_ref()
+                .is_ok_and(|s| SummaryLayout::of(s) != *c.layout()) =>
+        {
+            // A dispersion of an assessment setting would change the row's columns.
+            let detail = "the run's integrator.error_estimate / integrator.accuracy / \
+                          run.sensitivity_replicas differ from the base scene's, which shape \
+                          the table's columns";
+            status_row(c, &p, STATUS_INVALID, detail)
+        }
         Ok(mut scene) => {
             injected_panic(run_id);
             scene.timeseries_every = 0;
@@ -197,7 +208,7 @@ pub fn run_one(c: &Campaign, run_id: u64, ws: &mut Workspace) -> Vec<Value> {
                 Value::U64(p.sample),
             ]);
             row.extend(p.cells);
-            row.extend(summary_values(&out.summary));
+            row.extend(summary_values(&out.summary, c.layout()));
             row
         }
     }

@@ -48,6 +48,7 @@ use super::dist::{Law, LawParams};
 use crate::error::SpecError;
 use crate::scene::{Scene, SceneSpec, paths};
 use crate::table::params;
+use crate::table::schema::SummaryLayout;
 use crate::table::{ColumnSpec, DType, Value};
 
 /// The scene path of the snap-load windows, which name columns and so cannot vary.
@@ -322,6 +323,8 @@ pub struct Campaign {
     run_count: u64,
     params: Vec<ParamColumn>,
     columns: Vec<ColumnSpec>,
+    /// The summary columns' shape, the base scene's (every run must share it).
+    layout: SummaryLayout,
     batch_rows: usize,
     flush_seconds: f64,
     strain_limit: f64,
@@ -854,6 +857,16 @@ fn resolve_axes(spec: &CampaignSpec, base: &FixedBase) -> Result<Vec<Axis>, Spec
             match try_override(base_tree, &a.path, v.clone()) {
                 Ok(s) => {
                     Scene::build(&s).map_err(|e| scene_error(&vkey, v, e))?;
+                    if SummaryLayout::of(&s) != SummaryLayout::of(&base.spec) {
+                        return Err(SpecError::new(
+                            vkey,
+                            show(v),
+                            "a value that keeps the table's columns: whether runs estimate \
+                             their error (integrator.error_estimate, integrator.accuracy) or \
+                             run replicas (run.sensitivity_replicas) is one setting for the \
+                             whole campaign (give it in [set] or the base scene)",
+                        ));
+                    }
                 }
                 Err(None) => {
                     return Err(unknown_path(&format!("{key}.path"), &a.path, base_tree));
@@ -1104,9 +1117,9 @@ fn row_columns(
         c.dtype = p.dtype;
         columns.push(c);
     }
-    columns.extend(crate::table::schema::summary_specs_for(
-        &base.spec.run.snap_windows_s,
-    ));
+    columns.extend(crate::table::schema::summary_specs_for(&SummaryLayout::of(
+        &base.spec,
+    )));
     let mut seen: HashMap<&str, ()> = HashMap::new();
     for c in &columns {
         if seen.insert(c.name.as_str(), ()).is_some() {
@@ -1182,6 +1195,7 @@ impl Campaign {
             .filter(|&n| n <= MAX_RUNS)
             .ok_or_else(too_many_runs)?;
         let (params, columns) = row_columns(&base, &axes, &dispersions)?;
+        let layout = SummaryLayout::of(&base.spec);
         let campaign = Campaign {
             name,
             seed: spec.seed,
@@ -1201,6 +1215,7 @@ impl Campaign {
             run_count,
             params,
             columns,
+            layout,
             batch_rows: spec.execution.batch_rows as usize,
             flush_seconds: spec.execution.flush_seconds,
             strain_limit: base.strain_limit,
@@ -1319,6 +1334,11 @@ impl Campaign {
     /// Every column of a row, in order.
     pub fn columns(&self) -> &[ColumnSpec] {
         &self.columns
+    }
+
+    /// The shape of the summary columns (snap-load windows, assessment columns).
+    pub fn layout(&self) -> &SummaryLayout {
+        &self.layout
     }
 
     /// The columns of the axis parameters, in axis order.

@@ -32,7 +32,7 @@ pub mod timeseries;
 
 pub use guards::Stop;
 pub use strain::{Peak, StrainObserver, WindowPeak};
-pub use summary::{RunSummary, Status};
+pub use summary::{Assessment, RunSummary, Status};
 pub use timeseries::TimeSeries;
 
 use crate::V3;

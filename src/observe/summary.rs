@@ -152,8 +152,27 @@ pub struct RunSummary {
     pub corrector_iterations_max: u64,
     /// Force-evaluation counters.
     pub counters: Counters,
-    /// Wall-clock time of the run [s].
+    /// Wall-clock time of the run [s] (of all runs of the row when it was assessed).
     pub wall_time: f64,
+    /// The run's own error estimate, accuracy target and chaotic spread, when the scene asked
+    /// for them ([`crate::run::assess`]).
+    pub assessment: Option<Assessment>,
+}
+
+/// What a run measured of its own accuracy ([`crate::run::assess`]); vectors are in the order
+/// of [`crate::run::assess::Estimated::all`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Assessment {
+    /// Error estimate of each output (NaN where not available), when estimated.
+    pub error_est: Option<Vec<f64>>,
+    /// Whether every targeted estimate met the accuracy, when a target was set.
+    pub accuracy_met: Option<bool>,
+    /// Step halvings of the reported run relative to the scene's step.
+    pub refinements: u32,
+    /// max − min of each output over the run and its replicas, when replicas were run.
+    pub spread: Option<Vec<f64>>,
+    /// Runs the row took.
+    pub runs: u64,
 }
 
 impl RunSummary {
@@ -213,6 +232,7 @@ impl RunSummary {
             corrector_iterations_max: 0,
             counters: Counters::default(),
             wall_time: 0.0,
+            assessment: None,
         }
     }
 }

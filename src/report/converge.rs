@@ -21,8 +21,9 @@ use crate::campaign::exec::STATUS_PANIC;
 use crate::campaign::pool::{WorkerPool, thread_count};
 use crate::error::{Error, SpecError};
 use crate::observe::RunSummary;
-use crate::run::run_scene;
+use crate::run::run_single;
 use crate::scene::{Scene, SceneSpec, paths};
+use crate::table::schema::SummaryLayout;
 use crate::table::{self, ColumnSpec, DType, Table, Value};
 
 /// The scene path the study varies; `--set` may not fix it.
@@ -187,8 +188,13 @@ pub fn cli(a: &ConvergeArgs) -> Result<u8, Error> {
             ),
             Value::F64(level.dt_factor),
         )];
-        let (specs, mut row) =
-            table::params::scene_row(&name, &level.spec_value, &extra, &windows, summary);
+        let (specs, mut row) = table::params::scene_row(
+            &name,
+            &level.spec_value,
+            &extra,
+            &SummaryLayout::windows(&windows),
+            summary,
+        );
         if *panicked && let Some(k) = specs.iter().position(|c| c.name == "status") {
             row[k] = Value::Str(STATUS_PANIC.into());
         }
@@ -231,7 +237,7 @@ fn run_levels(
     pool.run(
         &ids,
         &AtomicBool::new(false),
-        |id, ws| (id, run_scene(&levels[id as usize].scene, ws).summary, false),
+        |id, ws| (id, run_single(&levels[id as usize].scene, ws).summary, false),
         |id, message| {
             let mut s = RunSummary::empty();
             s.status_detail = format!("panic: {message}");

@@ -6,8 +6,10 @@
 //! density or drag code at all. Failures (non-finite state, corrector non-convergence, or a
 //! guard of [`crate::observe`]) end the run with a status, the time and the step where they
 //! happened; they never panic. Optionally a failed step is retried with halved sub-steps
-//! ([`retry`]).
+//! ([`retry`]). A scene that asks for an error estimate, an accuracy target or chaotic-spread
+//! replicas runs several times ([`assess`]).
 
+pub mod assess;
 pub mod retry;
 
 use std::time::Instant;
@@ -31,8 +33,19 @@ pub struct RunOutput {
     pub timeseries: Option<TimeSeries>,
 }
 
-/// Runs a scene to its end time with a reusable workspace.
+/// Runs a scene to its end time with a reusable workspace: one run, or the runs of its
+/// assessment when it asks for one ([`assess::run_assessed`]).
 pub fn run_scene(scene: &Scene, ws: &mut Workspace) -> RunOutput {
+    if assess::requested(scene) {
+        assess::run_assessed(scene, ws)
+    } else {
+        run_single(scene, ws)
+    }
+}
+
+/// Runs a scene once at its own step, ignoring any assessment it asks for (the
+/// work-precision and convergence reports, which vary the step themselves).
+pub fn run_single(scene: &Scene, ws: &mut Workspace) -> RunOutput {
     match (&scene.gravity, &scene.drag) {
         (GravityChoice::PointMass(g), None) => run_with(scene, g, &NoAero, ws),
         (GravityChoice::PointMass(g), Some(d)) => run_with(scene, g, d, ws),

@@ -116,6 +116,30 @@ pub struct Scene {
     /// Specific impulse of the rocket the propellant equivalence compares with [s]
     /// (`mission.isp_s`).
     pub isp_s: f64,
+    /// The error estimate, accuracy target and replicas the run asks for
+    /// ([`crate::run::assess`]).
+    pub assess: AssessSettings,
+    /// The spec the scene was built from (the chaotic-spread replicas rebuild it with a moved
+    /// periapse).
+    pub source: SceneSpec,
+}
+
+/// What a run measures of its own accuracy (issue 15; [`crate::run::assess`]). The default
+/// measures nothing: one run.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct AssessSettings {
+    /// `integrator.error_estimate`.
+    pub estimate: bool,
+    /// `integrator.accuracy`.
+    pub accuracy: Option<f64>,
+    /// `integrator.accuracy_on` (summary column names).
+    pub accuracy_on: Vec<String>,
+    /// `integrator.max_refinements`.
+    pub max_refinements: u32,
+    /// `run.sensitivity_replicas`.
+    pub replicas: u32,
+    /// `run.sensitivity_offset_m` [m].
+    pub offset_m: f64,
 }
 
 impl Scene {
@@ -224,6 +248,15 @@ impl Scene {
             snap_windows_s: spec.run.snap_windows_s.clone(),
             period,
             isp_s: spec.mission.isp_s,
+            assess: AssessSettings {
+                estimate: spec.integrator.error_estimate,
+                accuracy: spec.integrator.accuracy_target(),
+                accuracy_on: spec.integrator.accuracy_on.clone(),
+                max_refinements: spec.integrator.max_refinements,
+                replicas: spec.run.sensitivity_replicas,
+                offset_m: spec.run.sensitivity_offset_m,
+            },
+            source: spec.clone(),
         })
     }
 

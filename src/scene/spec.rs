@@ -387,6 +387,21 @@ pub struct RunSpec {
     /// seconds, increasing, at most [`MAX_SNAP_WINDOWS`]; `[]` records none.
     #[serde(default = "default_snap_windows")]
     pub snap_windows_s: Vec<f64>,
+    /// Chaotic-spread replicas (issue 15): re-run the scene this many times with the initial
+    /// periapse moved by ±`sensitivity_offset_m`, ±2·`sensitivity_offset_m`, … and write the
+    /// spread `q_spread` of each key output ([`crate::run::assess`]). 0 (default): none.
+    #[serde(default)]
+    pub sensitivity_replicas: u32,
+    /// The periapse offset of the first replica pair [m] (default 1 mm).
+    #[serde(default = "default_sensitivity_offset")]
+    pub sensitivity_offset_m: f64,
+}
+
+/// The most chaotic-spread replicas a run may ask for (`run.sensitivity_replicas`).
+pub const MAX_SENSITIVITY_REPLICAS: u32 = 64;
+
+fn default_sensitivity_offset() -> f64 {
+    1e-3
 }
 
 fn default_chatter_steps() -> u32 {
@@ -675,6 +690,37 @@ impl SceneSpec {
                     "at most {MAX_SNAP_WINDOWS} increasing whole numbers of seconds > 0 (they name the columns peak_strain_exit_<W>s)"
                 ),
             ));
+        }
+        if r.sensitivity_replicas > MAX_SENSITIVITY_REPLICAS {
+            return Err(SpecError::new(
+                "run.sensitivity_replicas",
+                r.sensitivity_replicas,
+                format!(
+                    "an integer from 0 to {MAX_SENSITIVITY_REPLICAS} (each replica is one more run)"
+                ),
+            ));
+        }
+        if !(r.sensitivity_offset_m > 0.0 && r.sensitivity_offset_m <= 1e4) {
+            return Err(SpecError::new(
+                "run.sensitivity_offset_m",
+                r.sensitivity_offset_m,
+                "a periapse offset > 0 and at most 10 km [m]",
+            ));
+        }
+        let names = crate::run::assess::Estimated::all(w);
+        for (i, q) in self.integrator.accuracy_on.iter().enumerate() {
+            if q != crate::run::assess::SNAP_WINDOWS && !names.iter().any(|e| e.name(w) == *q) {
+                let allowed: Vec<String> = names.iter().map(|e| e.name(w)).collect();
+                return Err(SpecError::new(
+                    format!("integrator.accuracy_on[{i}]"),
+                    format!("{q:?}"),
+                    format!(
+                        "one of {}, or \"{}\" (every snap-load window's peak)",
+                        allowed.join(", "),
+                        crate::run::assess::SNAP_WINDOWS
+                    ),
+                ));
+            }
         }
         Ok(())
     }

@@ -106,6 +106,34 @@ pub struct IntegratorSpec {
     /// Ω > Ω_s, it grows, and is left to the energy guard.
     #[serde(default)]
     pub max_step_halvings: u32,
+    /// Per-run error estimate (issue 15): run the scene a second time at twice the step and
+    /// write a Richardson estimate `q_error_est` of each key output's error ([`crate::run::assess`]).
+    #[serde(default)]
+    pub error_estimate: bool,
+    /// Accuracy target ε: halve the step (at most `max_refinements` times) until every estimate
+    /// of `accuracy_on` is ≤ ε·|q|; implies `error_estimate`. 0 (the default): no target (a
+    /// campaign whose base scene sets one turns it off with `"integrator.accuracy" = 0.0`).
+    #[serde(default)]
+    pub accuracy: f64,
+    /// The outputs the accuracy target applies to (summary column names: `delta_apoapse_m`,
+    /// `peak_strain_pass`, `peak_strain_exit_{W}s` or `snap_windows` for every window, `peak_strain`,
+    /// `min_probe_altitude_m`,
+    /// `slack_events_pass`, `slack_events`). Default: Δapoapse and the in-pass peak strain.
+    #[serde(default = "default_accuracy_on")]
+    pub accuracy_on: Vec<String>,
+    /// Most step halvings the accuracy target may ask for (0 to [`MAX_REFINEMENTS`]).
+    #[serde(default = "default_max_refinements")]
+    pub max_refinements: u32,
+}
+
+/// The largest `integrator.max_refinements`: each halving doubles the cost of the row.
+pub const MAX_REFINEMENTS: u32 = 10;
+
+fn default_accuracy_on() -> Vec<String> {
+    vec!["delta_apoapse_m".into(), "peak_strain_pass".into()]
+}
+fn default_max_refinements() -> u32 {
+    4
 }
 
 fn default_mode() -> StepperMode {
@@ -140,6 +168,10 @@ impl Default for IntegratorSpec {
             max_iterations: default_max_iter(),
             position_floor_m: default_floor(),
             max_step_halvings: 0,
+            error_estimate: false,
+            accuracy: 0.0,
+            accuracy_on: default_accuracy_on(),
+            max_refinements: default_max_refinements(),
         }
     }
 }
@@ -239,6 +271,38 @@ impl IntegratorSpec {
                 "an integer >= 1",
             ));
         }
-        check::positive("integrator.position_floor_m", self.position_floor_m)
+        check::positive("integrator.position_floor_m", self.position_floor_m)?;
+        if !(self.accuracy >= 0.0 && self.accuracy < 1.0) {
+            return Err(SpecError::new(
+                "integrator.accuracy",
+                self.accuracy,
+                "a relative accuracy 0 < accuracy < 1 (e.g. 0.01 for 1 %), or 0 for no target",
+            ));
+        }
+        if self.max_refinements > MAX_REFINEMENTS {
+            return Err(SpecError::new(
+                "integrator.max_refinements",
+                self.max_refinements,
+                format!("an integer from 0 to {MAX_REFINEMENTS} (each halving doubles the cost)"),
+            ));
+        }
+        if self.accuracy > 0.0 && self.accuracy_on.is_empty() {
+            return Err(SpecError::new(
+                "integrator.accuracy_on",
+                "[]",
+                "at least one output when integrator.accuracy is given",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Whether the run estimates its error (`error_estimate`, or an accuracy target).
+    pub fn estimates_error(&self) -> bool {
+        self.error_estimate || self.accuracy > 0.0
+    }
+
+    /// The accuracy target, when one is set (`accuracy > 0`).
+    pub fn accuracy_target(&self) -> Option<f64> {
+        (self.accuracy > 0.0).then_some(self.accuracy)
     }
 }

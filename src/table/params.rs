@@ -92,12 +92,12 @@ pub fn column_spec(sample: &toml::Value, path: &str) -> ColumnSpec {
 
 /// The columns and the one row of a single run's table (`aerotether run`, `converge`): the
 /// scene name, the [`CORE_PARAMETERS`] read from the scene as TOML, `extra` columns, then the
-/// summary with the scene's snap-load windows.
+/// summary in the scene's layout (snap-load windows, assessment columns).
 pub fn scene_row(
     name: &str,
     spec_value: &toml::Value,
     extra: &[(ColumnSpec, Value)],
-    windows_s: &[f64],
+    layout: &super::schema::SummaryLayout,
     summary: &crate::observe::RunSummary,
 ) -> (Vec<ColumnSpec>, Vec<Value>) {
     let mut specs = vec![ColumnSpec::new("scene", DType::Utf8, "", "scene name")];
@@ -111,7 +111,7 @@ pub fn scene_row(
         specs.push(c.clone());
         row.push(v.clone());
     }
-    specs.extend(super::schema::summary_specs_for(windows_s));
-    row.extend(super::schema::summary_values(summary));
+    specs.extend(super::schema::summary_specs_for(layout));
+    row.extend(super::schema::summary_values(summary, layout));
     (specs, row)
 }

@@ -531,29 +531,133 @@ pub fn window_specs(after_s: f64) -> [ColumnSpec; 5] {
     ]
 }
 
-/// The summary columns, with the snap-load window columns of `windows_s` after the pass
-/// columns, as plain declarations.
-pub fn summary_specs_for(windows_s: &[f64]) -> Vec<ColumnSpec> {
-    let mut out = Vec::with_capacity(SUMMARY_COLUMNS.len() + 5 * windows_s.len());
-    for c in SUMMARY_COLUMNS {
-        out.push(ColumnSpec::new(c.name, c.dtype, c.unit, c.description));
-        if c.name == WINDOWS_AFTER {
-            for &w in windows_s {
-                out.extend(window_specs(w));
-            }
+/// What shapes a run table's summary columns: the snap-load windows (after the pass columns)
+/// and, at the end, the assessment columns the scene asks for (issue 15,
+/// [`crate::run::assess`]). One layout for a whole campaign.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SummaryLayout {
+    /// `run.snap_windows_s` [s].
+    pub windows_s: Vec<f64>,
+    /// `q_error_est` columns (`integrator.error_estimate` or `integrator.accuracy`).
+    pub estimates: bool,
+    /// `accuracy_met` and `refinements` (`integrator.accuracy`).
+    pub accuracy: bool,
+    /// `q_spread` columns (`run.sensitivity_replicas` > 0).
+    pub spread: bool,
+}
+
+impl SummaryLayout {
+    /// The layout of a scene's run table.
+    pub fn of(spec: &crate::scene::SceneSpec) -> Self {
+        SummaryLayout {
+            windows_s: spec.run.snap_windows_s.clone(),
+            estimates: spec.integrator.estimates_error(),
+            accuracy: spec.integrator.accuracy_target().is_some(),
+            spread: spec.run.sensitivity_replicas > 0,
+        }
+    }
+
+    /// The plain layout with snap-load windows `windows_s` and no assessment.
+    pub fn windows(windows_s: &[f64]) -> Self {
+        SummaryLayout {
+            windows_s: windows_s.to_vec(),
+            ..Default::default()
+        }
+    }
+
+    fn assessed(&self) -> bool {
+        self.estimates || self.accuracy || self.spread
+    }
+}
+
+/// The assessment columns of `layout`, in order.
+fn assessment_specs(layout: &SummaryLayout) -> Vec<ColumnSpec> {
+    use crate::run::assess::Estimated;
+    let mut out = Vec::new();
+    if !layout.assessed() {
+        return out;
+    }
+    let w = &layout.windows_s;
+    out.push(ColumnSpec::new(
+        "assessment_runs",
+        DType::U64,
+        "1",
+        "runs this row took: the reported one, the error estimate's partner, refinements, replicas",
+    ));
+    if layout.estimates {
+        for q in Estimated::all(w) {
+            let name = q.name(w);
+            let how = if q.is_count() {
+                "plain difference from the partner step's count"
+            } else {
+                "Richardson, order 2, from a second step (2·dt, or dt/2 when 2·dt fails)"
+            };
+            out.push(ColumnSpec::new(
+                &format!("{name}_error_est"),
+                DType::F64,
+                q.unit(),
+                &format!("estimated |error| of {name} at the reported step ({how}); NaN when not available"),
+            ));
+        }
+    }
+    if layout.accuracy {
+        out.push(ColumnSpec::new(
+            "accuracy_met",
+            DType::Bool,
+            "",
+            "every estimate of integrator.accuracy_on is <= integrator.accuracy * |value|",
+        ));
+        out.push(ColumnSpec::new(
+            "refinements",
+            DType::U64,
+            "1",
+            "step halvings the accuracy target took (dt_s is the step settled on)",
+        ));
+    }
+    if layout.spread {
+        for q in Estimated::all(w) {
+            let name = q.name(w);
+            out.push(ColumnSpec::new(
+                &format!("{name}_spread"),
+                DType::F64,
+                q.unit(),
+                &format!(
+                    "max - min of {name} over the run and its replicas with the periapse moved by +-k * run.sensitivity_offset_m (chaotic spread); NaN when a replica failed"
+                ),
+            ));
         }
     }
     out
 }
 
-/// [`summary_specs_for`] the default snap-load windows.
-pub fn summary_specs() -> Vec<ColumnSpec> {
-    summary_specs_for(&DEFAULT_SNAP_WINDOWS_S)
+/// The summary columns of `layout`: the static columns with the snap-load window columns
+/// after the pass columns, then the assessment columns, as plain declarations.
+pub fn summary_specs_for(layout: &SummaryLayout) -> Vec<ColumnSpec> {
+    let mut out = Vec::with_capacity(SUMMARY_COLUMNS.len() + 5 * layout.windows_s.len());
+    for c in SUMMARY_COLUMNS {
+        out.push(ColumnSpec::new(c.name, c.dtype, c.unit, c.description));
+        if c.name == WINDOWS_AFTER {
+            for &w in &layout.windows_s {
+                out.extend(window_specs(w));
+            }
+        }
+    }
+    out.extend(assessment_specs(layout));
+    out
 }
 
-/// The summary's cells in [`summary_specs_for`] order, for the windows the run recorded.
-pub fn summary_values(s: &RunSummary) -> impl Iterator<Item = Value> + '_ {
-    SUMMARY_COLUMNS.iter().flat_map(move |c| {
+/// [`summary_specs_for`] the default snap-load windows, no assessment.
+pub fn summary_specs() -> Vec<ColumnSpec> {
+    summary_specs_for(&SummaryLayout::windows(&DEFAULT_SNAP_WINDOWS_S))
+}
+
+/// The summary's cells in [`summary_specs_for`] order of `layout` (NaN estimates and spreads
+/// where the run has none).
+pub fn summary_values<'a>(
+    s: &'a RunSummary,
+    layout: &'a SummaryLayout,
+) -> impl Iterator<Item = Value> + 'a {
+    let fixed = SUMMARY_COLUMNS.iter().flat_map(move |c| {
         let mut cells = vec![(c.get)(s)];
         if c.name == WINDOWS_AFTER {
             for w in &s.snap_windows {
@@ -567,7 +671,34 @@ pub fn summary_values(s: &RunSummary) -> impl Iterator<Item = Value> + '_ {
             }
         }
         cells
-    })
+    });
+    fixed.chain(assessment_values(s, layout))
+}
+
+fn assessment_values(s: &RunSummary, layout: &SummaryLayout) -> Vec<Value> {
+    let mut out = Vec::new();
+    if !layout.assessed() {
+        return out;
+    }
+    let n = crate::run::assess::Estimated::all(&layout.windows_s).len();
+    let a = s.assessment.as_ref();
+    let floats = |v: Option<&Vec<f64>>| -> Vec<Value> {
+        (0..n)
+            .map(|i| Value::F64(v.and_then(|v| v.get(i).copied()).unwrap_or(f64::NAN)))
+            .collect()
+    };
+    out.push(Value::U64(a.map_or(1, |a| a.runs)));
+    if layout.estimates {
+        out.extend(floats(a.and_then(|a| a.error_est.as_ref())));
+    }
+    if layout.accuracy {
+        out.push(Value::Bool(a.and_then(|a| a.accuracy_met).unwrap_or(false)));
+        out.push(Value::U64(a.map_or(0, |a| u64::from(a.refinements))));
+    }
+    if layout.spread {
+        out.extend(floats(a.and_then(|a| a.spread.as_ref())));
+    }
+    out
 }
 
 /// A markdown table of columns (for `aerotether schema` and the README).

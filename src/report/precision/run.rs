@@ -13,7 +13,7 @@ use crate::error::SpecError;
 use crate::forces::drag::NoAero;
 use crate::report::baselines::{self, Dop853Sampling};
 use crate::report::cpu::CpuTimer;
-use crate::run::run_scene;
+use crate::run::run_single;
 use crate::scene::{GravityChoice, Scene, SceneSpec};
 use crate::stepper::{StepperMode, Workspace};
 
@@ -97,7 +97,7 @@ fn genalpha_scene(
 /// A scene built with a probe step ([`genalpha_scene`]) records a time series every `probe`
 /// steps; the state at that step gives [`Observation::delta_apoapse_pass`].
 fn observe_genalpha(scene: &Scene, ws: &mut Workspace, probe: Option<u64>) -> Observation {
-    let out = run_scene(scene, ws);
+    let out = run_single(scene, ws);
     let s = out.summary;
     let n = scene.nodes();
     let apoapse = |x: &[V3], v: &[V3]| {
@@ -231,7 +231,7 @@ impl Plan {
         if !self.has_air {
             return;
         }
-        let out = run_scene(base, ws).summary;
+        let out = run_single(base, ws).summary;
         let dt_u = self.duration / self.unit_steps as f64;
         let j = ((out.pass_end / dt_u).ceil() as u64).saturating_add(2);
         progress(&format!(

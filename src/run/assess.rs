@@ -1,0 +1,382 @@
+//! How far a run's outputs can be trusted, measured by the run itself (issue 15): an error
+//! estimate from a second step size, an accuracy target met by halving the step, and the
+//! chaotic spread over replicas with a moved initial periapse.
+//!
+//! # Error estimate (`integrator.error_estimate`)
+//!
+//! Every scheme of the stepper is second order (NUMERICS §1–2; measured in
+//! `tests/convergence_reference.rs`), so an output computed with step `h` is `q(h) ≈ q* + C h²`.
+//! Two runs with steps `h` (reported) and `h'` give `C = (q(h') − q(h))/(h'² − h²)` and the
+//! error of the reported value
+//!
+//! ```text
+//! e(h) = |q(h) − q(h')| · h² / |h'² − h²|          (Richardson, order p = 2)
+//! ```
+//!
+//! — `|q(h) − q(2h)|/3` for the usual coarse partner `h' = 2h`, which costs half a run (+50 %).
+//! When twice the step is beyond the explicit modes' limits of NUMERICS §2 ([`coarse_viable`]:
+//! the converged mode at its automatic step, Ω ≈ 1.23 at the true frequency, is one) or the
+//! coarse run does not end `ok`, the partner is `h' = h/2` instead (`e = 4/3 |q(h) − q(h/2)|`,
+//! +200 %), and the row still reports the value at `h`. Counts
+//! (`slack_events_pass`) get the plain difference `|n(h) − n(h')|`: a count has no error
+//! expansion.
+//!
+//! Caveat: the estimate assumes the asymptotic h² regime. Through slack/taut kinks, or when
+//! the coarse step no longer resolves the axial modes, the order drops and the estimate is only
+//! an indication (`docs/accuracy.md` measures when it holds).
+//!
+//! # Accuracy target (`integrator.accuracy = ε`)
+//!
+//! The step is halved (at most `integrator.max_refinements` times) until every estimate listed
+//! in `integrator.accuracy_on` is ≤ ε·|q|, and the row reports the finest run (`dt_s` is the
+//! step it settled on, `refinements` the halvings). A refined run's estimate is the larger of
+//! its own pair's (`h/2ᵏ` against `h/2ᵏ⁻¹`) and the previous pair's (`h/2ᵏ⁻¹` against
+//! `h/2ᵏ⁻²`): two consecutive pairs must agree. In the asymptotic regime this overstates the
+//! error up to 4× (one halving more than needed); through slack it is what keeps an accidental
+//! agreement from passing for convergence: the whole-run peak strain can jump between two snap
+//! events as the step changes, and two neighbouring runs that catch the same event agree
+//! (`paper_benchmark`: the peak is at t ≈ 2160 s at dt = 1.69 and 0.85 s, 12 % below the
+//! converged value at t ≈ 18 370 s of every finer step). A row that hits the cap keeps
+//! `accuracy_met = false` and the estimate it reached.
+//!
+//! # Chaotic spread (`run.sensitivity_replicas = K`)
+//!
+//! The scene is re-run K times at the reported step with the initial periapse moved by
+//! `δ·(+1, −1, +2, −2, …)` (`δ = run.sensitivity_offset_m`); `q_spread` is the max − min of q
+//! over the reported run and the replicas (NaN when a replica does not end `ok`). A spread far
+//! above the error estimate means the quantity is chaotic, not inaccurate: a smaller step will
+//! not make it converge.
+//!
+//! Everything runs sequentially in the caller's workspace: the result does not depend on the
+//! thread count.
+
+use std::time::Instant;
+
+use super::{RunOutput, run_single};
+use crate::observe::{Assessment, RunSummary, Status};
+use crate::scene::Scene;
+use crate::stepper::Workspace;
+
+/// The `integrator.accuracy_on` entry that stands for the peak of every snap-load window
+/// (`peak_strain_exit_{W}s` for each W of `run.snap_windows_s`, whatever they are).
+pub const SNAP_WINDOWS: &str = "snap_windows";
+
+/// An output that gets an error estimate and a spread.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Estimated {
+    /// `delta_apoapse_m`.
+    DeltaApoapse,
+    /// `peak_strain_pass`.
+    PeakStrainPass,
+    /// `peak_strain_exit_{W}s` of the i-th snap-load window.
+    Window(usize),
+    /// `peak_strain` (whole run).
+    PeakStrain,
+    /// `min_probe_altitude_m`.
+    MinProbeAltitude,
+    /// `slack_events_pass` (a count: plain difference).
+    SlackEventsPass,
+    /// `slack_events` (whole run; a count).
+    SlackEvents,
+}
+
+impl Estimated {
+    /// Every estimated output of a scene with snap-load windows `windows_s`, in column order.
+    pub fn all(windows_s: &[f64]) -> Vec<Estimated> {
+        let mut v = vec![Estimated::DeltaApoapse, Estimated::PeakStrainPass];
+        v.extend((0..windows_s.len()).map(Estimated::Window));
+        v.extend([
+            Estimated::PeakStrain,
+            Estimated::MinProbeAltitude,
+            Estimated::SlackEventsPass,
+            Estimated::SlackEvents,
+        ]);
+        v
+    }
+
+    /// The summary column it estimates.
+    pub fn name(self, windows_s: &[f64]) -> String {
+        match self {
+            Estimated::DeltaApoapse => "delta_apoapse_m".into(),
+            Estimated::PeakStrainPass => "peak_strain_pass".into(),
+            Estimated::Window(i) => format!(
+                "peak_strain_{}",
+                crate::table::schema::window_stem(windows_s[i])
+            ),
+            Estimated::PeakStrain => "peak_strain".into(),
+            Estimated::MinProbeAltitude => "min_probe_altitude_m".into(),
+            Estimated::SlackEventsPass => "slack_events_pass".into(),
+            Estimated::SlackEvents => "slack_events".into(),
+        }
+    }
+
+    /// Its unit.
+    pub fn unit(self) -> &'static str {
+        match self {
+            Estimated::DeltaApoapse | Estimated::MinProbeAltitude => "m",
+            _ => "1",
+        }
+    }
+
+    /// Whether it is a count (plain difference instead of Richardson).
+    pub fn is_count(self) -> bool {
+        matches!(self, Estimated::SlackEventsPass | Estimated::SlackEvents)
+    }
+
+    /// Its value in a summary (NaN when not applicable, e.g. no pass).
+    pub fn value(self, s: &RunSummary) -> f64 {
+        match self {
+            Estimated::DeltaApoapse => s.apoapse_end - s.apoapse_start,
+            Estimated::PeakStrainPass => s.peak_strain_pass,
+            Estimated::Window(i) => s.snap_windows.get(i).map_or(f64::NAN, |w| w.peak.value),
+            Estimated::PeakStrain => s.peak_strain,
+            Estimated::MinProbeAltitude => s.min_probe_altitude,
+            Estimated::SlackEventsPass => {
+                if s.pass_start.is_nan() {
+                    f64::NAN
+                } else {
+                    s.slack_events_pass as f64
+                }
+            }
+            Estimated::SlackEvents => s.slack_events as f64,
+        }
+    }
+}
+
+/// The error estimate of `q` at step `h` from its value at step `h2` (module docs).
+pub fn richardson(q: f64, h: f64, q2: f64, h2: f64, count: bool) -> f64 {
+    if count {
+        (q - q2).abs()
+    } else {
+        (q - q2).abs() * h * h / (h2 * h2 - h * h).abs()
+    }
+}
+
+/// Whether a scene asks for any assessment (estimate, accuracy target or replicas).
+pub fn requested(scene: &Scene) -> bool {
+    scene.assess.estimate || scene.assess.accuracy.is_some() || scene.assess.replicas > 0
+}
+
+/// A scene at refinement level `k`: `steps·2ᵏ` steps for k ≥ 0, `⌈steps/2⌉` for k = −1 (the
+/// coarse partner of the error estimate).
+fn at_level(scene: &Scene, k: i32) -> Scene {
+    let mut s = scene.clone();
+    let steps = if k >= 0 {
+        scene.steps << k
+    } else {
+        scene.steps.div_ceil(2)
+    };
+    let duration = scene.duration();
+    if k < 0 {
+        // The partner of an estimate must be a plain run at its step: no halved retries.
+        s.max_step_halvings = 0;
+    }
+    s.steps = steps;
+    s.dt = duration / steps as f64;
+    s
+}
+
+/// Whether twice the scene's step stays inside the explicit modes' limits of NUMERICS §2 at
+/// the true highest axial frequency: below Ω_s for one-pass, below 0.8·Ω_iter for the
+/// converged corrector (whose fixed point contracts at (Ω/Ω_iter)² per pass, so a partner
+/// nearer the limit would run out of passes); always for the implicit mode. When it does not,
+/// the estimate's partner is `h/2` without trying `2h`.
+pub fn coarse_viable(scene: &Scene) -> bool {
+    let omega = 2.0 * scene.omega_exact * scene.dt;
+    let explicit = crate::stepper::GenAlphaParams::midpoint(scene.params.rho_b);
+    match scene.mode {
+        crate::stepper::StepperMode::Implicit => true,
+        crate::stepper::StepperMode::OnePass => omega < explicit.one_pass_stability_limit(),
+        crate::stepper::StepperMode::Converged => omega < 0.8 * explicit.fixed_point_limit(),
+    }
+}
+
+/// The runs of one row, by refinement level.
+struct Ladder<'a> {
+    scene: &'a Scene,
+    runs: Vec<(i32, RunOutput)>,
+}
+
+impl Ladder<'_> {
+    fn get(&mut self, k: i32, ws: &mut Workspace) -> &RunOutput {
+        if let Some(i) = self.runs.iter().position(|(l, _)| *l == k) {
+            return &self.runs[i].1;
+        }
+        let out = run_single(&at_level(self.scene, k), ws);
+        self.runs.push((k, out));
+        &self.runs.last().expect("just pushed").1
+    }
+
+    /// Whether the run at level `k` ended ok (run on demand; the coarse level −1 only when
+    /// [`coarse_viable`]).
+    fn ok(&mut self, k: i32, ws: &mut Workspace) -> bool {
+        (k >= 0 || coarse_viable(self.scene)) && self.get(k, ws).summary.status == Status::Ok
+    }
+
+    /// The estimates for the run at level `r`, from its coarser neighbour when that ended ok,
+    /// else from its finer one; NaN when the run at `r` or both neighbours failed.
+    fn estimate(&mut self, r: i32, quantities: &[Estimated], ws: &mut Workspace) -> Vec<f64> {
+        let nan = vec![f64::NAN; quantities.len()];
+        if !self.ok(r, ws) {
+            return nan;
+        }
+        let partner = if self.ok(r - 1, ws) {
+            r - 1
+        } else if self.ok(r + 1, ws) {
+            r + 1
+        } else {
+            return nan;
+        };
+        let a = self.get(r, ws).summary.clone();
+        let b = self.get(partner, ws).summary.clone();
+        let mut est: Vec<f64> = quantities
+            .iter()
+            .map(|q| richardson(q.value(&a), a.dt, q.value(&b), b.dt, q.is_count()))
+            .collect();
+        // A refined run (r ≥ 1) takes the larger of its own pair's estimate and the previous
+        // pair's, so that two runs agreeing by accident (a peak that jumps between events as
+        // the step changes) do not pass for converged (module docs).
+        if r >= 1 && partner == r - 1 && self.ok(r - 2, ws) {
+            let c = self.get(r - 2, ws).summary.clone();
+            for (e, q) in est.iter_mut().zip(quantities) {
+                let prev = richardson(q.value(&b), b.dt, q.value(&c), c.dt, q.is_count());
+                *e = e.max(prev);
+            }
+        }
+        est
+    }
+}
+
+/// Runs `scene` with the assessment it asks for ([`requested`]); the reported summary carries
+/// an [`Assessment`], its `wall_time` is the whole row's.
+pub fn run_assessed(scene: &Scene, ws: &mut Workspace) -> RunOutput {
+    let wall = Instant::now();
+    let a = &scene.assess;
+    let windows = &scene.snap_windows_s;
+    let quantities = Estimated::all(windows);
+    let mut ladder = Ladder {
+        scene,
+        runs: Vec::new(),
+    };
+    let mut level = 0i32;
+    let mut error_est = None;
+    let mut accuracy_met = None;
+    if a.estimate || a.accuracy.is_some() {
+        let mut est = ladder.estimate(0, &quantities, ws);
+        if let Some(eps) = a.accuracy {
+            let targets: Vec<usize> = (0..quantities.len())
+                .filter(|&i| {
+                    let q = quantities[i];
+                    a.accuracy_on.iter().any(|name| {
+                        *name == q.name(windows)
+                            || (name == SNAP_WINDOWS && matches!(q, Estimated::Window(_)))
+                    })
+                })
+                .collect();
+            let met = |ladder: &mut Ladder, level: i32, est: &[f64], ws: &mut Workspace| {
+                let s = &ladder.get(level, ws).summary;
+                s.status == Status::Ok
+                    && targets
+                        .iter()
+                        .all(|&i| est[i] <= eps * quantities[i].value(s).abs())
+            };
+            let mut ok = met(&mut ladder, level, &est, ws);
+            while !ok && level < a.max_refinements as i32 {
+                level += 1;
+                est = ladder.estimate(level, &quantities, ws);
+                ok = met(&mut ladder, level, &est, ws);
+            }
+            accuracy_met = Some(ok);
+        }
+        error_est = Some(est);
+    } else {
+        ladder.get(0, ws);
+    }
+    let reported = ladder.get(level, ws).clone();
+    let mut runs = ladder.runs.len() as u64;
+    drop(ladder);
+
+    let spread = (a.replicas > 0).then(|| {
+        let base: Vec<f64> = quantities
+            .iter()
+            .map(|q| q.value(&reported.summary))
+            .collect();
+        let (mut lo, mut hi) = (base.clone(), base);
+        let mut failed = reported.summary.status != Status::Ok;
+        for j in 0..a.replicas {
+            let k = f64::from(j / 2 + 1);
+            let offset = if j % 2 == 0 { k } else { -k } * a.offset_m;
+            runs += 1;
+            let mut spec = scene.source.clone();
+            spec.orbit.periapse_altitude_m += offset;
+            match Scene::build(&spec) {
+                Ok(mut s) => {
+                    s.timeseries_every = 0;
+                    s.assess = Default::default();
+                    let s = at_level(&s, level);
+                    let out = run_single(&s, ws);
+                    failed |= out.summary.status != Status::Ok;
+                    for (i, q) in quantities.iter().enumerate() {
+                        let v = q.value(&out.summary);
+                        lo[i] = lo[i].min(v);
+                        hi[i] = hi[i].max(v);
+                    }
+                }
+                Err(_) => failed = true,
+            }
+        }
+        if failed {
+            vec![f64::NAN; quantities.len()]
+        } else {
+            hi.iter().zip(&lo).map(|(h, l)| h - l).collect()
+        }
+    });
+
+    let mut out = reported;
+    out.summary.assessment = Some(Assessment {
+        error_est,
+        accuracy_met,
+        refinements: level as u32,
+        spread,
+        runs,
+    });
+    out.summary.wall_time = wall.elapsed().as_secs_f64();
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn richardson_of_an_exact_quadratic_error_is_exact() {
+        // q(h) = 1 + 3h²: the error at h = 0.1 is 0.03, from either partner.
+        let q = |h: f64| 1.0 + 3.0 * h * h;
+        let e_coarse = richardson(q(0.1), 0.1, q(0.2), 0.2, false);
+        let e_fine = richardson(q(0.1), 0.1, q(0.05), 0.05, false);
+        assert!((e_coarse - 0.03).abs() < 1e-15, "{e_coarse}");
+        assert!((e_fine - 0.03).abs() < 1e-15, "{e_fine}");
+        assert_eq!(richardson(7.0, 0.1, 4.0, 0.2, true), 3.0);
+    }
+
+    #[test]
+    fn estimated_names_follow_the_windows() {
+        let names: Vec<String> = Estimated::all(&[300.0, 1000.0])
+            .iter()
+            .map(|q| q.name(&[300.0, 1000.0]))
+            .collect();
+        assert_eq!(
+            names,
+            [
+                "delta_apoapse_m",
+                "peak_strain_pass",
+                "peak_strain_exit_300s",
+                "peak_strain_exit_1000s",
+                "peak_strain",
+                "min_probe_altitude_m",
+                "slack_events_pass",
+                "slack_events"
+            ]
+        );
+    }
+}
