@@ -142,3 +142,67 @@ fn library_expansion_matches_the_files() {
         assert_eq!(v, peri[k]);
     }
 }
+
+/// Issue 15: with error estimates, an accuracy target and replicas on, the rows (estimates,
+/// spreads, `accuracy_met`, `refinements` included) are the same for 1 and 2 threads and for
+/// two shards.
+#[test]
+fn issue15_estimates_and_replicas_are_deterministic_across_threads_and_shards() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = SPEC.replace(
+        "[set]\n",
+        "[set]\n\"integrator.accuracy\" = 1e-6\n\"integrator.accuracy_on\" = [\"delta_apoapse_m\", \"peak_strain\"]\n\"integrator.max_refinements\" = 2\n\"run.sensitivity_replicas\" = 2\n",
+    );
+    let spec = write_spec(tmp.path(), "det", &text);
+    let (one, two, sharded) = (
+        tmp.path().join("one"),
+        tmp.path().join("two"),
+        tmp.path().join("sharded"),
+    );
+    for (dir, args) in [
+        (&one, vec!["--threads", "1"]),
+        (&two, vec!["--threads", "2"]),
+        (&sharded, vec!["--shard", "0/2", "--threads", "2"]),
+        (&sharded, vec!["--shard", "1/2", "--threads", "1"]),
+    ] {
+        let o = campaign(&spec, dir, &args);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let a = read_rows(&one);
+    assert_eq!(a.len(), 24);
+    for col in [
+        "delta_apoapse_m_error_est",
+        "peak_strain_error_est",
+        "slack_events_error_est",
+        "accuracy_met",
+        "refinements",
+        "assessment_runs",
+        "delta_apoapse_m_spread",
+        "peak_strain_spread",
+    ] {
+        assert!(a.columns.iter().any(|(c, _)| c == col), "missing column {col}");
+    }
+    // The target (1e-6) is met by some rows and not by others within the cap of 2 halvings:
+    // both branches of the refinement run.
+    let met = a.bools("accuracy_met");
+    assert!(met.iter().any(|m| *m) && met.iter().any(|m| !*m), "{met:?}");
+    assert_eq!(a.comparable(), read_rows(&two).comparable(), "1 vs 2 threads");
+    assert_eq!(a.comparable(), read_rows(&sharded).comparable(), "unsharded vs shards");
+}
+
+/// Issue 15: whether runs estimate their error shapes the table, so an axis may not turn it
+/// on and off; the campaign is refused before any run, naming the axis value.
+#[test]
+fn issue15_an_axis_over_the_estimate_switch_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = format!(
+        "{SPEC}\n[[axes]]\npath = \"integrator.error_estimate\"\nvalues = [false, true]\n"
+    );
+    let spec = write_spec(tmp.path(), "det", &text);
+    let out = tmp.path().join("out");
+    let o = campaign(&spec, &out, &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("axes[2].values[1]"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("one setting for the whole campaign"), "{}", stderr(&o));
+    assert!(!out.exists());
+}

@@ -181,6 +181,18 @@ impl Rows {
             .collect()
     }
 
+    /// Values of a bool column, by run_id order.
+    pub fn bools(&self, name: &str) -> Vec<bool> {
+        let i = self.col(name);
+        self.unique()
+            .into_iter()
+            .map(|r| match &r[i] {
+                Cell::B(v) => *v,
+                other => panic!("{name} is not a bool: {other:?}"),
+            })
+            .collect()
+    }
+
     /// Values of a u64 column, by run_id order.
     pub fn uints(&self, name: &str) -> Vec<u64> {
         let i = self.col(name);
