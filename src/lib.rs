@@ -28,6 +28,7 @@ pub mod report;
 pub mod run;
 pub mod scene;
 pub mod sizing;
+pub mod stats;
 pub mod stepper;
 pub mod table;
 pub mod target;

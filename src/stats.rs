@@ -1,0 +1,126 @@
+//! Small statistics used by the studies: the one-sided Clopper–Pearson upper confidence bound of
+//! a binomial proportion (chance-constrained sizing, [`crate::sizing`]).
+//!
+//! **Clopper–Pearson** (Clopper & Pearson, *Biometrika* 26, 1934): after `x` failures in `n`
+//! independent trials, the one-sided upper bound `p_u` at confidence `c` is the failure
+//! probability at which seeing `x` or fewer failures has probability `1 − c`:
+//!
+//! ```text
+//! P(X ≤ x; n, p_u) = 1 − c,   X ~ Binomial(n, p_u)
+//! ```
+//!
+//! Because `P(X ≤ x; n, p) = 1 − I_p(x + 1, n − x)` (the regularized incomplete beta function
+//! `I`), this is `p_u = I⁻¹_c(x + 1, n − x)`, the `c`-quantile of a Beta(x + 1, n − x) law, for
+//! `x < n`, and `p_u = 1` for `x = n`. At `x = 0` it has the closed form `1 − (1 − c)^(1/n)`
+//! (≈ 3/n at 95 %: the "rule of three"). The bound is *exact* (conservative): its coverage is at
+//! least `c` for every true probability.
+
+/// The one-sided Clopper–Pearson upper bound of a failure probability after `failures` of
+/// `samples` trials, at `confidence` in (0, 1): `I⁻¹_confidence(failures + 1, samples −
+/// failures)` for `failures < samples`, 1 for `failures = samples` (module doc). NaN when
+/// `samples` is 0, `failures > samples` or `confidence` is outside (0, 1).
+pub fn clopper_pearson_upper(failures: u64, samples: u64, confidence: f64) -> f64 {
+    if samples == 0 || failures > samples || !(confidence > 0.0 && confidence < 1.0) {
+        return f64::NAN;
+    }
+    if failures == samples {
+        return 1.0;
+    }
+    let (a, b) = ((failures + 1) as f64, (samples - failures) as f64);
+    if failures == 0 {
+        // Exact: I_p(1, n) = 1 − (1 − p)^n.
+        return -(b.recip() * (1.0 - confidence).ln()).exp_m1();
+    }
+    puruspe::invbetai(confidence, a, b)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// P(X ≤ x; n, p), summed term by term in logarithms (independent of the beta function;
+    /// no underflow of (1 − p)^n).
+    fn binomial_cdf(x: u64, n: u64, p: f64) -> f64 {
+        let (lp, lq) = (p.ln(), (-p).ln_1p());
+        let mut ln_choose = 0.0; // ln C(n, 0)
+        let mut sum = 0.0;
+        for k in 0..=x {
+            if k > 0 {
+                ln_choose += ((n - k + 1) as f64).ln() - (k as f64).ln();
+            }
+            sum += (ln_choose + k as f64 * lp + (n - k) as f64 * lq).exp();
+        }
+        sum
+    }
+
+    #[test]
+    fn zero_failures_closed_form() {
+        for n in [1u64, 5, 59, 100, 1000] {
+            for c in [0.5f64, 0.9, 0.95, 0.99] {
+                let want = 1.0 - (1.0 - c).powf(1.0 / n as f64);
+                let got = clopper_pearson_upper(0, n, c);
+                assert!((got - want).abs() < 1e-14, "n {n} c {c}: {got} vs {want}");
+            }
+        }
+        // 59 samples without failure are the fewest that bound p below 5 % at 95 %.
+        assert!(clopper_pearson_upper(0, 59, 0.95) < 0.05);
+        assert!(clopper_pearson_upper(0, 58, 0.95) >= 0.05);
+    }
+
+    #[test]
+    fn all_failures_is_one_and_bad_input_nan() {
+        assert_eq!(clopper_pearson_upper(10, 10, 0.95), 1.0);
+        assert_eq!(clopper_pearson_upper(1, 1, 0.5), 1.0);
+        assert!(clopper_pearson_upper(0, 0, 0.95).is_nan());
+        assert!(clopper_pearson_upper(3, 2, 0.95).is_nan());
+        assert!(clopper_pearson_upper(1, 10, 1.0).is_nan());
+        assert!(clopper_pearson_upper(1, 10, 0.0).is_nan());
+        assert!(clopper_pearson_upper(1, 10, f64::NAN).is_nan());
+    }
+
+    #[test]
+    fn back_substitution_into_the_binomial_cdf() {
+        for n in [2u64, 10, 59, 100, 400] {
+            for x in [0, 1, 2, n / 3, n / 2, n - 1]
+                .into_iter()
+                .filter(|&x| x < n)
+            {
+                for c in [0.8, 0.9, 0.95, 0.99] {
+                    let p = clopper_pearson_upper(x, n, c);
+                    assert!(p > 0.0 && p < 1.0, "x {x} n {n} c {c}: {p}");
+                    let cdf = binomial_cdf(x, n, p);
+                    assert!(
+                        (cdf - (1.0 - c)).abs() < 1e-9,
+                        "x {x} n {n} c {c}: p_u {p}, P(X <= x) = {cdf} vs {}",
+                        1.0 - c
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn tabulated_value() {
+        // One failure in ten at 95 %: 0.3942 (the usual tables of exact binomial limits).
+        let p = clopper_pearson_upper(1, 10, 0.95);
+        assert!((p - 0.3942).abs() < 5e-5, "{p}");
+    }
+
+    #[test]
+    fn monotone_in_failures_and_samples() {
+        for c in [0.9, 0.95] {
+            let mut last = 0.0;
+            for x in 0..=50 {
+                let p = clopper_pearson_upper(x, 50, c);
+                assert!(p > last, "x {x}: {p} <= {last}");
+                last = p;
+            }
+            let mut last = 1.0;
+            for n in 3..=200 {
+                let p = clopper_pearson_upper(2, n, c);
+                assert!(p < last, "n {n}: {p} >= {last}");
+                last = p;
+            }
+        }
+    }
+}
