@@ -157,6 +157,9 @@ impl Target {
                  periapse_max_m, apoapse_band_m, periapse_tolerance_m",
             PERIAPSE_PATH,
             |p: &TargetParams| p.validate(),
+            |_| outer::MonteCarloRule::Refused {
+                hint: String::new(),
+            },
         )?;
         let mut criterion = params.criterion;
         for (key, h) in [

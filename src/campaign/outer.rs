@@ -176,10 +176,26 @@ pub fn in_file<T>(r: Result<T, SpecError>, path: Option<&Path>) -> Result<T, Spe
     }
 }
 
+/// Whether a study's parameters take a `[monte_carlo]` section ([`split_spec`]).
+#[derive(Debug, Clone)]
+pub enum MonteCarloRule {
+    /// Refused; `hint` (may be empty) says what would allow it, appended to the error.
+    Refused {
+        /// E.g. ` (it needs sizing.criterion = "probability")`.
+        hint: String,
+    },
+    /// Required; without one the error is `missing`.
+    Required {
+        /// The error naming the key that requires it.
+        missing: SpecError,
+    },
+}
+
 /// Splits a study spec into its outer grid and its `[TABLE]` of search parameters: the table
 /// (missing: an error with `table_hint`, the keys it needs) deserialised and checked by
-/// `validate`, no `[monte_carlo]`, the rest validated as a campaign, and the `searched` scene
-/// path neither an axis nor in `[set]`. Errors in that order, each naming its key.
+/// `validate`, a `[monte_carlo]` section refused or required as `monte_carlo(&params)` says,
+/// the rest validated as a campaign, and the `searched` scene path neither an axis, nor in
+/// `[set]`, nor dispersed. Errors in that order, each naming its key.
 pub fn split_spec<P: DeserializeOwned>(
     text: &str,
     path: Option<&Path>,
@@ -187,6 +203,7 @@ pub fn split_spec<P: DeserializeOwned>(
     table_hint: &str,
     searched: &str,
     validate: impl Fn(&P) -> Result<(), SpecError>,
+    monte_carlo: impl Fn(&P) -> MonteCarloRule,
 ) -> Result<(Campaign, P), SpecError> {
     let mut root: toml::Table =
         toml::from_str(text).map_err(|e| SpecError::parse(e.to_string()))?;
@@ -195,14 +212,29 @@ pub fn split_spec<P: DeserializeOwned>(
         .ok_or_else(|| SpecError::new(table, "(missing)", table_hint))?;
     let params: P = deserialize_at(table, &raw)?;
     validate(&params)?;
-    if let Some(v) = root.get("monte_carlo") {
-        return Err(SpecError::new(
-            "monte_carlo",
-            show(v),
-            format!("no [monte_carlo] section: a [{table}] spec has an outer grid only"),
-        ));
+    match (monte_carlo(&params), root.get("monte_carlo")) {
+        (MonteCarloRule::Refused { hint }, Some(v)) => {
+            return Err(SpecError::new(
+                "monte_carlo",
+                show(v),
+                format!("no [monte_carlo] section: a [{table}] spec has an outer grid only{hint}"),
+            ));
+        }
+        (MonteCarloRule::Required { missing }, None) => return Err(missing),
+        _ => {}
     }
     let campaign = Campaign::from_value(root, text, path)?;
+    if let Some(i) = campaign
+        .dispersions()
+        .iter()
+        .position(|d| d.path == searched)
+    {
+        return Err(SpecError::new(
+            format!("monte_carlo.dispersions[{i}].path"),
+            format!("{searched:?}"),
+            format!("any scene path but {searched} (the searched variable)"),
+        ));
+    }
     if let Some(i) = campaign.axes().iter().position(|a| a.path == searched) {
         return Err(SpecError::new(
             format!("axes[{i}].path"),
