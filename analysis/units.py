@@ -52,6 +52,11 @@ DIMENSIONLESS = frozenset(
         "dt_factor",
         "energy_balance_rel",
         "energy_drift_rel",
+        # Probability sizing (`aerotether size`, criterion = "probability").
+        "failure_probability_upper",
+        "failing_failure_probability_upper",
+        "failure_probability_limit",
+        "confidence",
     }
 )
 
@@ -65,6 +70,9 @@ COUNTS = frozenset(
         "steps",
         "step_retries",
         "force_evaluations",
+        "failures",
+        "failing_failures",
+        "samples",
     }
 )
 
@@ -101,6 +109,11 @@ PRETTY_NAMES: Mapping[str, str] = {
     "mass_benefit_kg": "mass benefit (propellant − tether)",
     "tether_mass_kg": "tether mass",
     "accuracy_met": "accuracy met",
+    "failure_probability_upper": "failure probability (upper confidence bound)",
+    "failing_failure_probability_upper": "failure probability bound at the failing diameter",
+    "failure_probability_limit": "failure probability limit",
+    "failing_failures": "failing samples at the failing diameter",
+    "failures": "failing samples",
 }
 
 _KM_HINTS = ("altitude", "apoapse", "periapse", "length", "radius", "distance", "range")

@@ -95,6 +95,10 @@ def test_display_scale():
         ("slack_events_pass_error_est", "-", "slack events in pass error estimate (count)"),
         ("accuracy_met", "", "accuracy met"),
         ("dt_factor", "-", "time-step factor [-]"),
+        ("failure_probability_upper", "-", "failure probability (upper confidence bound) [-]"),
+        ("failure_probability_limit", "-", "failure probability limit [-]"),
+        ("failures", "-", "failing samples (count)"),
+        ("samples", "-", "samples (count)"),
     ],
 )
 def test_units_of_new_columns(col, unit, label):
