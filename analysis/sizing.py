@@ -29,6 +29,18 @@ def read_sizing(directory: aio.PathLike) -> pl.DataFrame:
     return df.with_columns(pl.col("status").cast(pl.Utf8))
 
 
+def sizing_title(df: pl.DataFrame) -> str:
+    """The plot's title: the stress limit, or for a probability sizing (``aerotether size``
+    with ``criterion = "probability"``: columns ``failure_probability_limit``, ``confidence``)
+    the failure-probability limit and its confidence."""
+    if "failure_probability_limit" in df.columns and df.height:
+        limit = df["failure_probability_limit"][0]
+        conf = df["confidence"][0] if "confidence" in df.columns else float("nan")
+        return (f"Chance-constrained sizing: lightest tether with failure probability "
+                f"< {limit:g} at {conf:.0%} confidence")
+    return "Tether-mass sizing: lightest tether below the stress limit"
+
+
 def plot_sizing(directory: aio.PathLike, out: aio.PathLike | None = None) -> Path:
     """Draws the minimum tether mass against the tether length, one line per periapse
     altitude; returns the PNG path (``DIR/sizing.png`` by default)."""
@@ -62,7 +74,7 @@ def plot_sizing(directory: aio.PathLike, out: aio.PathLike | None = None) -> Pat
             marked_infeasible = True
     ax.set_xlabel("tether length [km]")
     ax.set_ylabel("minimum tether mass [kg]")
-    ax.set_title("Tether-mass sizing: lightest tether below the stress limit")
+    ax.set_title(sizing_title(df))
     ax.grid(True, alpha=0.3)
     ax.legend()
     path = Path(out) if out is not None else d / "sizing.png"

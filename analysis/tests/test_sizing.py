@@ -57,3 +57,11 @@ def test_cli(tmp_path):
     r = subprocess.run([sys.executable, "-m", "analysis.sizing", str(tmp_path / "missing")],
                        cwd=REPO_ROOT, capture_output=True, text=True)
     assert r.returncode == 2
+
+
+def test_probability_sizing_title(tmp_path):
+    import polars as pl
+
+    df = pl.DataFrame({"failure_probability_limit": [0.05], "confidence": [0.95]})
+    assert sizing.sizing_title(df).endswith("failure probability < 0.05 at 95% confidence")
+    assert "stress limit" in sizing.sizing_title(pl.DataFrame({"min_diameter_m": [1e-3]}))
