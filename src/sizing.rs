@@ -1237,3 +1237,48 @@ pub fn cli(a: &SizeArgs) -> Result<u8, Error> {
     }
     Ok(0)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn detail_names_at_most_the_cap_and_counts_the_rest() {
+        let problems: Vec<String> = (0..MAX_NAMED_PROBLEMS + 3)
+            .map(|k| format!("sample {k}: x"))
+            .collect();
+        let d = detail("lead".into(), &problems);
+        assert!(d.starts_with("lead; failed runs: sample 0: x; "), "{d}");
+        assert_eq!(d.matches(": x").count(), MAX_NAMED_PROBLEMS);
+        assert!(d.ends_with("; … and 3 more failed runs"), "{d}");
+        assert_eq!(detail(String::new(), &[]), "");
+        assert_eq!(
+            detail(String::new(), &problems[..1]),
+            "failed runs: sample 0: x"
+        );
+    }
+
+    #[test]
+    fn probability_keys_and_defaults() {
+        let p: SizingParams = toml::from_str(
+            "diameter_min_m = 1e-3\ndiameter_max_m = 2e-3\ntolerance_m = 1e-5\n\
+             criterion = \"probability\"\nmax_failure_probability = 0.05",
+        )
+        .unwrap();
+        p.validate().unwrap();
+        assert_eq!(p.confidence(), DEFAULT_CONFIDENCE);
+        assert_eq!(p.run_criterion(), Criterion::Pass);
+        let q = SizingParams {
+            sample_criterion: Some(Criterion::Window),
+            ..p
+        };
+        assert_eq!(q.run_criterion(), Criterion::Window);
+        let det = SizingParams {
+            criterion: SizingCriterion::Run,
+            max_failure_probability: None,
+            ..p
+        };
+        assert_eq!(det.run_criterion(), Criterion::Run);
+        assert!(det.failure_probability_limit().is_nan());
+    }
+}

@@ -179,6 +179,47 @@ fn failure_counts_and_bounds_follow_the_dispersed_strength() {
     assert_eq!(r.runs, SAMPLES * 6);
 }
 
+/// A sample that fails other than by stress (here: the run ends inside the judged snap-load
+/// window) counts as a failure and is named, by sample, in the row's `status_detail`.
+#[test]
+fn failed_runs_count_as_failures_and_are_named() {
+    let sizing = SIZING.replace(
+        "sample_criterion = \"pass\"",
+        "sample_criterion = \"window\"",
+    );
+    let text =
+        spec(&sizing, MONTE_CARLO).replace("[set]\n", "[set]\n\"run.snap_windows_s\" = [5000.0]\n");
+    let s = Sizing::from_text(&text, None).unwrap();
+    let pool = WorkerPool::new(2, "test-probability").unwrap();
+    let trees = sample_trees(&s, 0);
+    let c = evaluate_candidate(&s, 0, &trees, 4e-3, &pool);
+    assert_eq!(c.failures, SAMPLES);
+    assert_eq!(c.failure_probability_upper, 1.0);
+    assert!(!c.passes);
+    assert_eq!(c.problems.len() as u64, SAMPLES);
+    for (k, p) in c.problems.iter().enumerate() {
+        assert!(p.starts_with(&format!("sample {k}: ")), "{p}");
+        assert!(p.contains("ends before exit + 5000 s"), "{p}");
+    }
+    let rows = run_sizing(&s, 2, true).unwrap();
+    let r = &rows[0];
+    assert_eq!(r.status, "infeasible");
+    assert_eq!(r.probability.unwrap().failures, SAMPLES);
+    assert!(
+        r.status_detail
+            .contains("d = 4.000000 mm, sample 0: criterion window"),
+        "{}",
+        r.status_detail
+    );
+    // Both ends ran every sample: 2 × 24 failed runs, all named (at most MAX_NAMED_PROBLEMS).
+    assert!(2 * SAMPLES as usize <= aerotether::sizing::MAX_NAMED_PROBLEMS);
+    assert_eq!(
+        r.status_detail.matches("criterion window").count(),
+        2 * SAMPLES as usize
+    );
+    assert!(!r.status_detail.contains("more failed runs"));
+}
+
 fn size(spec: &Path, out: &Path, threads: usize) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_aerotether"))
         .arg("size")
