@@ -181,7 +181,7 @@ pub fn in_file<T>(r: Result<T, SpecError>, path: Option<&Path>) -> Result<T, Spe
 pub enum MonteCarloRule {
     /// Refused; `hint` (may be empty) says what would allow it, appended to the error.
     Refused {
-        /// E.g. ` (it needs sizing.criterion = "probability")`.
+        /// E.g. ` (unless sizing.criterion = "probability")`.
         hint: String,
     },
     /// Required; without one the error is `missing`.
