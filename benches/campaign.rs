@@ -19,7 +19,10 @@ use divan::counter::ItemsCount;
 const RUNS: u64 = 32;
 
 fn campaign(batch_rows: u64) -> Campaign {
-    campaign_with(batch_rows, "\"integrator.mode\" = \"one-pass\"\n\"integrator.accuracy\" = 0.0")
+    campaign_with(
+        batch_rows,
+        "\"integrator.mode\" = \"one-pass\"\n\"integrator.accuracy\" = 0.0",
+    )
 }
 
 /// The bench campaign with `set` as its `[set]` lines.

@@ -103,6 +103,19 @@ fn dispatch(cmd: Command) -> Result<u8, Error> {
                 "{}",
                 table::schema::markdown(&table::schema::summary_specs())
             );
+            let all = SummaryLayout {
+                windows_s: table::schema::DEFAULT_SNAP_WINDOWS_S.to_vec(),
+                estimates: true,
+                accuracy: true,
+                spread: true,
+            };
+            print!(
+                "\nAssessment columns, at the end of the row when the scene asks for them \
+                 (integrator.error_estimate or integrator.accuracy: error_est; \
+                 integrator.accuracy: accuracy_met, refinements; run.sensitivity_replicas: \
+                 spread; docs/accuracy.md):\n\n{}",
+                table::schema::markdown(&table::schema::assessment_specs(&all))
+            );
             Ok(0)
         }
         Command::Campaign(a) => cli::campaign(&a),

@@ -180,14 +180,25 @@ fn issue15_estimates_and_replicas_are_deterministic_across_threads_and_shards() 
         "delta_apoapse_m_spread",
         "peak_strain_spread",
     ] {
-        assert!(a.columns.iter().any(|(c, _)| c == col), "missing column {col}");
+        assert!(
+            a.columns.iter().any(|(c, _)| c == col),
+            "missing column {col}"
+        );
     }
     // The target (1e-6) is met by some rows and not by others within the cap of 2 halvings:
     // both branches of the refinement run.
     let met = a.bools("accuracy_met");
     assert!(met.iter().any(|m| *m) && met.iter().any(|m| !*m), "{met:?}");
-    assert_eq!(a.comparable(), read_rows(&two).comparable(), "1 vs 2 threads");
-    assert_eq!(a.comparable(), read_rows(&sharded).comparable(), "unsharded vs shards");
+    assert_eq!(
+        a.comparable(),
+        read_rows(&two).comparable(),
+        "1 vs 2 threads"
+    );
+    assert_eq!(
+        a.comparable(),
+        read_rows(&sharded).comparable(),
+        "unsharded vs shards"
+    );
 }
 
 /// Issue 15: whether runs estimate their error shapes the table, so an axis may not turn it
@@ -195,14 +206,17 @@ fn issue15_estimates_and_replicas_are_deterministic_across_threads_and_shards() 
 #[test]
 fn issue15_an_axis_over_the_estimate_switch_is_refused() {
     let tmp = tempfile::tempdir().unwrap();
-    let text = format!(
-        "{SPEC}\n[[axes]]\npath = \"integrator.error_estimate\"\nvalues = [false, true]\n"
-    );
+    let text =
+        format!("{SPEC}\n[[axes]]\npath = \"integrator.error_estimate\"\nvalues = [false, true]\n");
     let spec = write_spec(tmp.path(), "det", &text);
     let out = tmp.path().join("out");
     let o = campaign(&spec, &out, &[]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("axes[2].values[1]"), "{}", stderr(&o));
-    assert!(stderr(&o).contains("one setting for the whole campaign"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("one setting for the whole campaign"),
+        "{}",
+        stderr(&o)
+    );
     assert!(!out.exists());
 }

@@ -570,8 +570,8 @@ impl SummaryLayout {
     }
 }
 
-/// The assessment columns of `layout`, in order.
-fn assessment_specs(layout: &SummaryLayout) -> Vec<ColumnSpec> {
+/// The assessment columns of `layout`, in order (after every static and window column).
+pub fn assessment_specs(layout: &SummaryLayout) -> Vec<ColumnSpec> {
     use crate::run::assess::Estimated;
     let mut out = Vec::new();
     if !layout.assessed() {
