@@ -2,7 +2,7 @@
 """Compare two aerotether tables: campaign directories or single Parquet files.
 
 Usage:
-  compare_tables.py A B [--ignore COL]... [--rtol R --columns C1,C2,...] [--common]
+  compare_tables.py A B [--ignore COL]... [--rtol R --columns C1,C2,...] [--common] [--nan-is-null]
 
 A and B are each either a campaign directory (its ``runs/*.parquet`` are read and
 concatenated) or one Parquet file (``sizing.parquet``, ``summary.parquet``, ...).
@@ -16,6 +16,9 @@ With ``--rtol R --columns ...`` only the listed columns are compared, floats to
 a relative tolerance R (``|a - b| <= R * max(|a|, |b|)``), everything else
 exactly: the check of a change that is meant to reproduce answers to a solver
 tolerance rather than bit for bit.
+
+With ``--nan-is-null`` a NaN cell equals a null one: the check against tables written
+before not-applicable floats became null (issue 16 item 8).
 
 With ``--common`` only the columns both tables have are compared (in A's order; the
 columns only one side has are listed): the check of a change that adds columns and
@@ -98,8 +101,12 @@ def load_table(path: Path, ignore: list[str]) -> tuple[pa.Table, int, str | None
     return table.sort_by(key), len(files), key
 
 
-def values_equal(a, b, rtol: float = 0.0) -> bool:
-    """Equality with NaN == NaN (floats within `rtol`), recursing into lists/structs/maps."""
+def values_equal(a, b, rtol: float = 0.0, nan_null: bool = False) -> bool:
+    """Equality with NaN == NaN (floats within `rtol`), recursing into lists/structs/maps;
+    with `nan_null` a NaN equals a null (tables written before NaN became null)."""
+    if nan_null:
+        a = None if isinstance(a, float) and math.isnan(a) else a
+        b = None if isinstance(b, float) and math.isnan(b) else b
     if a is None or b is None:
         return a is None and b is None
     if isinstance(a, float) and isinstance(b, float):
@@ -109,14 +116,14 @@ def values_equal(a, b, rtol: float = 0.0) -> bool:
             return abs(a - b) <= rtol * max(abs(a), abs(b))
         return a == b
     if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
-        return len(a) == len(b) and all(values_equal(x, y, rtol) for x, y in zip(a, b))
+        return len(a) == len(b) and all(values_equal(x, y, rtol, nan_null) for x, y in zip(a, b))
     if isinstance(a, dict) and isinstance(b, dict):
-        return a.keys() == b.keys() and all(values_equal(a[k], b[k], rtol) for k in a)
+        return a.keys() == b.keys() and all(values_equal(a[k], b[k], rtol, nan_null) for k in a)
     return type(a) is type(b) and a == b
 
 
 def compare(ta: pa.Table, tb: pa.Table, key: str | None, columns: list[str] | None,
-            rtol: float, name_a: str, name_b: str) -> int:
+            rtol: float, name_a: str, name_b: str, nan_null: bool = False) -> int:
     if columns is None:
         schema_a = [(f.name, f.type) for f in ta.schema]
         schema_b = [(f.name, f.type) for f in tb.schema]
@@ -172,7 +179,7 @@ def compare(ta: pa.Table, tb: pa.Table, key: str | None, columns: list[str] | No
                 scale = max(abs(a), abs(b))
                 if scale > 0:
                     worst = max(worst, abs(a - b) / scale)
-            if not values_equal(a, b, rtol):
+            if not values_equal(a, b, rtol, nan_null):
                 n_diff_cells += 1
                 if len(diffs) < MAX_REPORTED:
                     diffs.append((name, ids[i], a, b))
@@ -200,6 +207,7 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--rtol", type=float, default=0.0)
     ap.add_argument("--columns", default=None, help="comma-separated columns (with --rtol)")
     ap.add_argument("--common", action="store_true", help="compare the shared columns only")
+    ap.add_argument("--nan-is-null", action="store_true", help="a NaN cell equals a null one")
     args = ap.parse_args(argv[1:])
     if (args.rtol > 0.0) != (args.columns is not None):
         print("compare_tables.py: --rtol and --columns go together", file=sys.stderr)
@@ -218,7 +226,8 @@ def main(argv: list[str]) -> int:
                 print(f"(common columns: {len(shared)}; only in A: {only_a or 'none'}; "
                       f"only in B: {len(only_b)} {only_b[:6]}{' ...' if len(only_b) > 6 else ''})")
             ta, tb = ta.select(shared), tb.select(shared)
-        return compare(ta, tb, key_a, columns, args.rtol, str(args.a), str(args.b))
+        return compare(ta, tb, key_a, columns, args.rtol, str(args.a), str(args.b),
+                       args.nan_is_null)
     except UsageError as exc:
         print(f"compare_tables.py: ERROR: {exc}", file=sys.stderr)
         return 2

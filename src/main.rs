@@ -100,7 +100,8 @@ fn dispatch(cmd: Command) -> Result<u8, Error> {
         Command::Run(a) => cmd_run(&a),
         Command::Schema => {
             print!(
-                "{}",
+                "Every float column is nullable: a value that does not apply (no pass, no window, \
+                 no estimate, a failed run) is null, never NaN.\n\n{}",
                 table::schema::markdown(&table::schema::summary_specs())
             );
             let all = SummaryLayout {

@@ -372,13 +372,13 @@ impl Sizing {
                 "min_diameter_m",
                 DType::F64,
                 "m",
-                "smallest passing diameter found (upper end of the final bracket); NaN if infeasible",
+                "smallest passing diameter found (upper end of the final bracket); null if infeasible",
             ),
             ColumnSpec::new(
                 "failing_diameter_m",
                 DType::F64,
                 "m",
-                "failing lower end of the final bracket; NaN at the min bound",
+                "failing lower end of the final bracket; null at the min bound",
             ),
             ColumnSpec::new(
                 "tether_mass_kg",
@@ -431,8 +431,8 @@ impl Sizing {
     }
 }
 
-/// The columns only a `criterion = "probability"` study has, after `stress_limit_pa`. The
-/// table has no null: a bound that does not apply is NaN.
+/// The columns only a `criterion = "probability"` study has, after `stress_limit_pa`. A bound
+/// that does not apply is NaN here and null in the table (the writer's rule).
 fn probability_columns() -> Vec<ColumnSpec> {
     vec![
         ColumnSpec::new(
@@ -452,7 +452,7 @@ fn probability_columns() -> Vec<ColumnSpec> {
             DType::F64,
             "1",
             "one-sided Clopper-Pearson upper bound at sizing.confidence of failures/samples \
-             (NaN in a panic row; the table has no null)",
+             (null in a panic row)",
         ),
         ColumnSpec::new(
             "failing_failures",
@@ -464,8 +464,7 @@ fn probability_columns() -> Vec<ColumnSpec> {
             "failing_failure_probability_upper",
             DType::F64,
             "1",
-            "the bound at failing_diameter_m (NaN at the min bound: no failing candidate; the \
-             table has no null)",
+            "the bound at failing_diameter_m (null at the min bound: no failing candidate)",
         ),
         ColumnSpec::new(
             "failure_probability_limit",

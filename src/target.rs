@@ -214,7 +214,7 @@ impl Target {
             f(
                 "periapse_for_target_m",
                 "m",
-                "initial periapse altitude whose end apoapse is within tolerance_m of the target (NaN if unreachable or not found)",
+                "initial periapse altitude whose end apoapse is within tolerance_m of the target (null if unreachable or not found)",
             ),
             f(
                 "apoapse_at_target_m",
@@ -224,12 +224,12 @@ impl Target {
             f(
                 "corridor_low_m",
                 "m",
-                "lowest periapse altitude found with the end apoapse within the band and the tether surviving (passing end of the final bracket; NaN without a corridor)",
+                "lowest periapse altitude found with the end apoapse within the band and the tether surviving (passing end of the final bracket; null without a corridor)",
             ),
             f(
                 "corridor_high_m",
                 "m",
-                "highest such periapse altitude (passing end; NaN without a corridor)",
+                "highest such periapse altitude (passing end; null without a corridor)",
             ),
             f(
                 "corridor_width_m",

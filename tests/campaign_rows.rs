@@ -348,3 +348,45 @@ values = [2, 3]
         );
     }
 }
+
+/// Issue 16 item 8: a value that does not apply is null, never NaN. The test base's 300 s
+/// started at apoapse (true anomaly 180°) never reach the atmosphere, so every in-pass column is null; an ok row
+/// has no NaN anywhere (floats that apply are finite).
+#[test]
+fn issue16_not_applicable_values_are_null_not_nan() {
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = write_spec(
+        tmp.path(),
+        "nulls",
+        "name = \"nulls\"\nbase = \"base.toml\"\n[set]\n\"orbit.true_anomaly_deg\" = 180.0\n[[axes]]\npath = \"tether.length_m\"\nvalues = [150e3, 180e3]\n",
+    );
+    let out = tmp.path().join("out");
+    let o = campaign(&spec, &out, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rows = read_rows(&out);
+    assert_eq!(rows.len(), 2);
+    for name in [
+        "peak_strain_pass",
+        "pass_start_s",
+        "pass_end_s",
+        "peak_strain_exit_300s",
+        "energy_balance_rel",
+    ] {
+        let i = rows.col(name);
+        for r in rows.unique() {
+            assert_eq!(r[i], Cell::Null, "{name} must be null without a pass");
+        }
+    }
+    let status = rows.col("status");
+    for r in rows.unique() {
+        assert_eq!(r[status], Cell::S("ok".into()));
+        for (j, (name, _)) in rows.columns.iter().enumerate() {
+            if let Cell::F(bits) = r[j] {
+                assert!(
+                    f64::from_bits(bits).is_finite(),
+                    "{name} is not finite in an ok row"
+                );
+            }
+        }
+    }
+}

@@ -4,6 +4,11 @@
 //! reader (or a resume) never sees a half-written file under its final name. Key-value
 //! metadata (spec hash, version) is written both into the Arrow schema and as Parquet
 //! key-value metadata, because polars and pandas read only the latter.
+//!
+//! Missing values are null: inside the engine a float that does not apply (no pass, no
+//! estimate, a run that ended before the value was computed) is NaN, and the writer turns every
+//! NaN float cell into a null, so that polars, pandas and Arrow see "missing", not a number that
+//! sorts above everything (issue 16 item 8). Float columns are the nullable ones.
 
 use std::collections::HashMap;
 use std::fs::File;
@@ -128,7 +133,8 @@ impl Table {
                 let mut md = HashMap::new();
                 md.insert("unit".to_string(), c.unit.clone());
                 md.insert("description".to_string(), c.description.clone());
-                Field::new(&c.name, dt, false).with_metadata(md)
+                // Float columns are nullable: a NaN cell is written as null (issue 16 item 8).
+                Field::new(&c.name, dt, c.dtype == DType::F64).with_metadata(md)
             })
             .collect();
         let md: HashMap<String, String> = metadata.iter().cloned().collect();
@@ -142,7 +148,11 @@ impl Table {
             .iter()
             .map(|c| -> ArrayRef {
                 match c {
-                    ColumnData::F64(v) => Arc::new(Float64Array::from(v.clone())),
+                    ColumnData::F64(v) => Arc::new(
+                        v.iter()
+                            .map(|x| (!x.is_nan()).then_some(*x))
+                            .collect::<Float64Array>(),
+                    ),
                     ColumnData::U64(v) => Arc::new(UInt64Array::from(v.clone())),
                     ColumnData::I64(v) => Arc::new(Int64Array::from(v.clone())),
                     ColumnData::Bool(v) => Arc::new(BooleanArray::from(v.clone())),

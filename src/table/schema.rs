@@ -198,7 +198,7 @@ pub static SUMMARY_COLUMNS: &[SummaryColumn] = &[
         "peak_strain_pass",
         F64,
         "1",
-        "peak strain during the atmospheric pass window (NaN without a pass)",
+        "peak strain during the atmospheric pass window (null without a pass)",
         |s| s.peak_strain_pass
     ),
     col!(
@@ -261,7 +261,7 @@ pub static SUMMARY_COLUMNS: &[SummaryColumn] = &[
         "pass_start_s",
         F64,
         "s",
-        "first time a node was inside the atmosphere (NaN without a pass)",
+        "first time a node was inside the atmosphere (null without a pass)",
         |s| s.pass_start
     ),
     col!(
@@ -296,21 +296,21 @@ pub static SUMMARY_COLUMNS: &[SummaryColumn] = &[
         "delta_v_equivalent_m_per_s",
         F64,
         "m/s",
-        "impulsive periapse burn giving the same apoapse change of the centre of mass's two-body orbit: v_p(r_a0) - v_p(r_a1), v_p(r_a) = sqrt(2 mu r_a / (r_p (r_p + r_a))), r_p the start periapse radius, r_a0/r_a1 the start/end apoapse radii (> 0 when the apoapse drops; NaN unless status ok)",
+        "impulsive periapse burn giving the same apoapse change of the centre of mass's two-body orbit: v_p(r_a0) - v_p(r_a1), v_p(r_a) = sqrt(2 mu r_a / (r_p (r_p + r_a))), r_p the start periapse radius, r_a0/r_a1 the start/end apoapse radii (> 0 when the apoapse drops; null unless status ok)",
         |s| s.delta_v_equivalent
     ),
     col!(
         "propellant_mass_equivalent_kg",
         F64,
         "kg",
-        "propellant of that burn: m_sys (1 - exp(-dv / (mission.isp_s g0))), m_sys = orbiter + probe + tether, g0 = 9.80665 m/s^2 (NaN unless status ok)",
+        "propellant of that burn: m_sys (1 - exp(-dv / (mission.isp_s g0))), m_sys = orbiter + probe + tether, g0 = 9.80665 m/s^2 (null unless status ok)",
         |s| s.propellant_mass_equivalent
     ),
     col!(
         "mass_benefit_kg",
         F64,
         "kg",
-        "propellant_mass_equivalent_kg - tether_mass_kg: mass the tether saves (NaN unless status ok)",
+        "propellant_mass_equivalent_kg - tether_mass_kg: mass the tether saves (null unless status ok)",
         |s| s.mass_benefit
     ),
     col!(
@@ -366,7 +366,7 @@ pub static SUMMARY_COLUMNS: &[SummaryColumn] = &[
         "energy_growth_max",
         F64,
         "1",
-        "largest energy rise in a drag-free phase over the energy guard's scale (what run.energy_growth_limit bounds); NaN when energy is not observed",
+        "largest energy rise in a drag-free phase over the energy guard's scale (what run.energy_growth_limit bounds); null when energy is not observed",
         |s| s.energy_growth_max
     ),
     col!(
@@ -396,7 +396,7 @@ pub static SUMMARY_COLUMNS: &[SummaryColumn] = &[
         "energy_balance_rel",
         F64,
         "1",
-        "(E_end - E_start - W)/|W|, W the drag plus material-damping work (NaN without either)",
+        "(E_end - E_start - W)/|W|, W the drag plus material-damping work (null without either)",
         |s| s.energy_balance_rel
     ),
     col!(
@@ -500,7 +500,7 @@ pub fn window_specs(after_s: f64) -> [ColumnSpec; 5] {
             &format!("peak_strain_{stem}"),
             DType::F64,
             "1",
-            &format!("peak Green strain {w} (snap-load window; NaN without a pass)"),
+            &format!("peak Green strain {w} (snap-load window; null without a pass)"),
         ),
         ColumnSpec::new(
             &format!("peak_strain_{stem}_element"),
@@ -596,7 +596,7 @@ pub fn assessment_specs(layout: &SummaryLayout) -> Vec<ColumnSpec> {
                 &format!("{name}_error_est"),
                 DType::F64,
                 q.unit(),
-                &format!("estimated |error| of {name} at the reported step ({how}); NaN when not available"),
+                &format!("estimated |error| of {name} at the reported step ({how}); null when not available"),
             ));
         }
     }
@@ -622,7 +622,7 @@ pub fn assessment_specs(layout: &SummaryLayout) -> Vec<ColumnSpec> {
                 DType::F64,
                 q.unit(),
                 &format!(
-                    "max - min of {name} over the run and its replicas with the periapse moved by +-k * run.sensitivity_offset_m (chaotic spread); NaN when a replica failed"
+                    "max - min of {name} over the run and its replicas with the periapse moved by +-k * run.sensitivity_offset_m (chaotic spread); null when a replica failed"
                 ),
             ));
         }

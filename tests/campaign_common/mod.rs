@@ -108,6 +108,8 @@ pub enum Cell {
     B(bool),
     /// string.
     S(String),
+    /// null (a missing value; floats only).
+    Null,
 }
 
 /// A campaign's rows: column names with their types, and rows by run_id (a run_id occurring
@@ -176,6 +178,7 @@ impl Rows {
             .into_iter()
             .map(|r| match &r[i] {
                 Cell::F(b) => f64::from_bits(*b),
+                Cell::Null => f64::NAN,
                 other => panic!("{name} is not a float: {other:?}"),
             })
             .collect()
@@ -248,6 +251,7 @@ pub fn read_rows(dir: &Path) -> Rows {
                 for c in batch.columns() {
                     let a = c.as_any();
                     let cell = match c.data_type() {
+                        _ if c.is_null(r) => Cell::Null,
                         DataType::Float64 => {
                             Cell::F(a.downcast_ref::<Float64Array>().unwrap().value(r).to_bits())
                         }
