@@ -19,6 +19,7 @@
 pub mod campaign;
 pub mod error;
 pub mod forces;
+pub mod input;
 pub mod mission;
 pub mod observe;
 pub mod orbit;

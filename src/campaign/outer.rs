@@ -164,8 +164,7 @@ pub fn write_outputs(
 
 /// Reads a study file (`kind` names it in the error: "sizing file", "target file").
 pub fn read_spec(path: &Path, kind: &str) -> Result<String, SpecError> {
-    std::fs::read_to_string(path)
-        .map_err(|e| SpecError::io(format!("cannot read {kind} {}: {e}", path.display())))
+    crate::input::read_spec_text(path, kind)
 }
 
 /// Names `path` in an error that does not name a file yet.

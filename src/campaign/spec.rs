@@ -722,11 +722,15 @@ fn load_base(spec: &CampaignSpec, spec_path: Option<&Path>) -> Result<LoadedBase
                 .map(Path::to_path_buf)
                 .unwrap_or_default();
             let p = dir.join(file);
-            let text = std::fs::read_to_string(&p).map_err(|e| {
+            let text = crate::input::read_spec_text(&p, "scene file").map_err(|e| {
                 SpecError::new(
                     "base",
-                    format!("{file:?} ({}: {e})", p.display()),
-                    "an existing, readable scene file, relative to the campaign file's directory",
+                    format!("{file:?}"),
+                    format!(
+                        "an existing, readable scene file, relative to the campaign file's \
+                         directory ({})",
+                        e.allowed
+                    ),
                 )
             })?;
             let v: toml::Value = toml::from_str::<toml::Table>(&text)
@@ -1123,9 +1127,7 @@ fn row_columns(
 impl Campaign {
     /// Reads and validates a campaign file.
     pub fn from_file(path: &Path) -> Result<Campaign, SpecError> {
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            SpecError::io(format!("cannot read campaign file {}: {e}", path.display()))
-        })?;
+        let text = crate::input::read_spec_text(path, "campaign file")?;
         Campaign::from_text(&text, Some(path))
     }
 

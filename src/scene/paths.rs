@@ -66,8 +66,7 @@ pub fn read_with_sets(
     path: &std::path::Path,
     sets: &[(String, toml::Value)],
 ) -> Result<toml::Value, SpecError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| SpecError::io(format!("cannot read {}: {e}", path.display())))?;
+    let text = crate::input::read_spec_text(path, "scene file")?;
     let mut value: toml::Value =
         toml::from_str(&text).map_err(|e| SpecError::parse(e.to_string()).in_file(path))?;
     for (k, v) in sets {

@@ -458,8 +458,7 @@ impl SceneSpec {
 
     /// Reads and validates a scene file.
     pub fn from_file(path: &std::path::Path) -> Result<Self, SpecError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| SpecError::io(format!("cannot read {}: {e}", path.display())))?;
+        let text = crate::input::read_spec_text(path, "scene file")?;
         Self::from_toml_str(&text).map_err(|e| e.in_file(path))
     }
 
