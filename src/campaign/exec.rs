@@ -354,7 +354,12 @@ pub fn run_campaign(c: &Campaign, opts: &ExecOptions) -> Result<Outcome, Error> 
         Output::Memory => RowSink::Memory(Table::new(c.columns().to_vec())),
         Output::Discard => RowSink::Discard,
         Output::Dir(dir) => {
-            meta::prepare_dir(dir, c)?;
+            // Everything the directory holds is checked before anything is written to it
+            // (issue 16, class 6): its campaign.json, its part files and their names.
+            if meta::meta_path(dir).exists() {
+                let theirs = meta::read(dir)?;
+                meta::check_same(dir, &theirs, c)?;
+            }
             let runs = dir.join(RUNS_DIR);
             let scan = resume::scan(&runs, c.run_count(), Some(c.spec_hash()), false)?;
             let present = shard
@@ -376,6 +381,7 @@ pub fn run_campaign(c: &Campaign, opts: &ExecOptions) -> Result<Outcome, Error> 
             outcome.already_done = present;
             // Numbering continues after every name this shard ever used, leftovers included.
             let first_seq = resume::next_seq(&runs, shard)?;
+            meta::prepare_dir(dir, c)?;
             outcome.removed_tmp = resume::remove_stale_tmp(&runs, shard)?;
             let todo: Vec<u64> = shard
                 .ids(c.run_count())

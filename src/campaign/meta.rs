@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::spec::{Campaign, show};
-use crate::error::Error;
+use crate::error::{Error, SpecError};
 
 /// File name of the campaign description inside the output directory.
 pub const META_FILE: &str = "campaign.json";
@@ -130,21 +130,97 @@ pub fn meta_path(dir: &Path) -> PathBuf {
     dir.join(META_FILE)
 }
 
-/// Reads `DIR/campaign.json`.
+/// Reads `DIR/campaign.json` and checks it ([`CampaignMeta::check`]). Everything in an output
+/// directory is untrusted input (issue 16, class 1): a file that is not a campaign description,
+/// too large, or whose fields are out of bounds or disagree with each other is refused (exit
+/// code 2) naming the file and the field, before any size taken from it is used.
 pub fn read(dir: &Path) -> Result<CampaignMeta, Error> {
     let p = meta_path(dir);
-    let text = std::fs::read_to_string(&p).map_err(|e| {
-        if e.kind() == std::io::ErrorKind::NotFound {
-            Error::Refused(format!(
+    match std::fs::metadata(&p) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err(Error::Refused(format!(
                 "{} is not a campaign directory (no {META_FILE})",
                 dir.display()
-            ))
-        } else {
-            Error::Io(format!("cannot read {}: {e}", p.display()))
+            )));
         }
+        _ => {}
+    }
+    let text = crate::input::read_text_limited(&p, META_FILE, crate::input::MAX_META_BYTES)?;
+    let m: CampaignMeta = serde_json::from_str(&text).map_err(|e| {
+        Error::Refused(format!(
+            "{}: not a valid {META_FILE} ({}); it is written by `aerotether campaign`: restore it or start the campaign in a new directory",
+            p.display(),
+            json_error_in_words(&e)
+        ))
     })?;
-    serde_json::from_str(&text)
-        .map_err(|e| Error::Io(format!("{} is not a valid {META_FILE}: {e}", p.display())))
+    m.check().map_err(|e| e.in_file(&p))?;
+    Ok(m)
+}
+
+/// A serde_json error without serde-internal type names.
+fn json_error_in_words(e: &serde_json::Error) -> String {
+    let text = e.to_string();
+    let text = text
+        .replace("invalid type: ", "wrong type: ")
+        .replace("u64", "an integer >= 0")
+        .replace("f64", "a number")
+        .replace("struct CampaignMeta", "a JSON object")
+        .replace("struct AxisMeta", "a JSON object")
+        .replace("struct DispersionMeta", "a JSON object");
+    if text.chars().count() > 300 {
+        format!("{}…", text.chars().take(297).collect::<String>())
+    } else {
+        text
+    }
+}
+
+impl CampaignMeta {
+    /// Checks the fields read from a `campaign.json` against each other and against the
+    /// bounds of a campaign: the run count at most [`super::spec::MAX_RUNS`] and equal to grid
+    /// points × samples, the spec hash that of the spec and base texts it holds. Errors name
+    /// the field.
+    pub fn check(&self) -> Result<(), SpecError> {
+        use super::spec::MAX_RUNS;
+        if self.run_count > MAX_RUNS {
+            return Err(SpecError::new(
+                "run_count",
+                self.run_count,
+                format!("at most {MAX_RUNS} runs (the most one campaign may hold)"),
+            ));
+        }
+        if self.samples == 0 {
+            return Err(SpecError::new("samples", 0, "an integer >= 1"));
+        }
+        if self.grid_points.checked_mul(self.samples) != Some(self.run_count) {
+            return Err(SpecError::new(
+                "run_count",
+                self.run_count,
+                format!(
+                    "grid_points × samples = {} × {} (the fields disagree)",
+                    self.grid_points, self.samples
+                ),
+            ));
+        }
+        if !matches!(self.kind.as_str(), "grid" | "monte_carlo") {
+            return Err(SpecError::new(
+                "kind",
+                format!("{:?}", self.kind.chars().take(40).collect::<String>()),
+                "\"grid\" or \"monte_carlo\"",
+            ));
+        }
+        let hash = super::spec::spec_hash(&self.spec_text, &self.base_scene_text);
+        if self.spec_hash != hash {
+            return Err(SpecError::new(
+                "spec_hash",
+                format!("{:?}", self.spec_hash.chars().take(70).collect::<String>()),
+                format!(
+                    "the SHA-256 of spec_text and base_scene_text ({hash}): the file was \
+                     edited or damaged"
+                ),
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// Writes `value` to `path` through a temporary file in the same directory and a rename.

@@ -16,7 +16,7 @@ use parquet::arrow::ProjectionMask;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
 use super::shard::Shard;
-use super::sink::parse_part_name;
+use super::sink::check_part_name;
 use crate::error::Error;
 
 /// How often each run id occurs, as two bit sets (seen once, seen again).
@@ -112,11 +112,20 @@ pub fn part_files(runs_dir: &Path) -> Result<Vec<PathBuf>, Error> {
         let entry = entry.map_err(|e| Error::Io(e.to_string()))?;
         let name = entry.file_name().to_string_lossy().into_owned();
         if name.ends_with(".parquet") && !name.starts_with(['.', '_']) {
+            check_part_name(&name).map_err(|why| bad_name(&entry.path(), &why))?;
             files.push(entry.path());
         }
     }
     files.sort();
     Ok(files)
+}
+
+/// The refusal of a file in the runs directory whose name is not one a campaign writes.
+fn bad_name(path: &Path, why: &str) -> Error {
+    Error::Refused(format!(
+        "{}: not a part file of a campaign (allowed: {why}); move it out of the directory to continue",
+        path.display()
+    ))
 }
 
 /// Reads `run_id` (and `status`) of every complete part file. With `spec_hash`, a file written
@@ -131,9 +140,11 @@ pub fn scan(
     let mut ids = IdCounts::new(run_count);
     let mut statuses = BTreeMap::new();
     for f in &files {
+        // A file that cannot be read as a part file (truncated, not Parquet, no run_id) is
+        // bad input like any other, exit code 2 (issue 16, class 6).
         read_part(f, spec_hash, with_status, &mut ids, &mut statuses).map_err(|e| match e {
-            Error::Io(m) => Error::Io(format!(
-                "cannot read part file {}: {m} (move it out of the directory to continue)",
+            Error::Io(m) => Error::Refused(format!(
+                "{}: not a readable part file ({m}); move it out of the directory to continue",
                 f.display()
             )),
             other => other,
@@ -206,13 +217,14 @@ fn read_part(
 }
 
 /// Next free part-file number of `shard` in `runs_dir`: one past the highest, counting
-/// temporary files too.
+/// temporary files too. A name that looks like a part file but is out of range is refused.
 pub fn next_seq(runs_dir: &Path, shard: Shard) -> Result<u64, Error> {
     let mut next = 0;
     if let Ok(entries) = std::fs::read_dir(runs_dir) {
         for entry in entries.flatten() {
             let name = entry.file_name().to_string_lossy().into_owned();
-            if let Some((s, seq)) = parse_part_name(&name)
+            if let Some((s, seq)) =
+                check_part_name(&name).map_err(|why| bad_name(&entry.path(), &why))?
                 && s == shard
             {
                 next = next.max(seq + 1);
@@ -229,7 +241,7 @@ pub fn remove_stale_tmp(runs_dir: &Path, shard: Shard) -> Result<usize, Error> {
         for entry in entries.flatten() {
             let name = entry.file_name().to_string_lossy().into_owned();
             if name.ends_with(".tmp")
-                && let Some((s, _)) = parse_part_name(&name)
+                && let Ok(Some((s, _))) = check_part_name(&name)
                 && s == shard
             {
                 std::fs::remove_file(entry.path()).map_err(|e| {

@@ -36,6 +36,32 @@ pub fn parse_part_name(name: &str) -> Option<(Shard, u64)> {
     Some((shard, seq.parse().ok()?))
 }
 
+/// Highest part-file sequence number accepted in a directory (a campaign writes one number
+/// per batch: far fewer).
+pub const MAX_PART_SEQ: u64 = 999_999_999_999;
+
+/// Checks a file name found in a runs directory (untrusted, issue 16 class 1): `Ok(None)` for a
+/// name that is not a part-file name at all (not `part-….parquet[.tmp]`), `Ok(Some((shard,
+/// seq)))` for a well-formed one, and `Err(why)` for a name that looks like a part file but
+/// whose shard `K/N` (0 ≤ K < N ≤ [`super::shard::MAX_SHARDS`]) or number (at most
+/// [`MAX_PART_SEQ`]) is unreadable or out of range.
+pub fn check_part_name(name: &str) -> Result<Option<(Shard, u64)>, String> {
+    let is_part =
+        name.starts_with("part-") && (name.ends_with(".parquet") || name.ends_with(".parquet.tmp"));
+    if !is_part {
+        return Ok(None);
+    }
+    let expected = format!(
+        "a part-file name part-sKKKofNNN-SSSSSS.parquet with 0 <= K < N <= {} and SSSSSS <= {MAX_PART_SEQ}",
+        super::shard::MAX_SHARDS
+    );
+    let (shard, seq) = parse_part_name(name).ok_or_else(|| expected.clone())?;
+    if Shard::new(shard.index, shard.count).is_err() || seq > MAX_PART_SEQ {
+        return Err(expected);
+    }
+    Ok(Some((shard, seq)))
+}
+
 /// The key-value metadata of every part file of a campaign.
 pub fn part_metadata(spec_hash: &str, name: &str, shard: Shard) -> Vec<(String, String)> {
     vec![
@@ -163,5 +189,17 @@ mod tests {
         assert_eq!(parse_part_name(&n), Some((s, 42)));
         assert_eq!(parse_part_name(&format!("{n}.tmp")), Some((s, 42)));
         assert_eq!(parse_part_name("part-00001.parquet"), None);
+        assert_eq!(check_part_name(&n), Ok(Some((s, 42))));
+        assert_eq!(check_part_name("notes.parquet"), Ok(None));
+        for bad in [
+            "part-00001.parquet",
+            "part-s000of000-000001.parquet",
+            "part-s005of004-000001.parquet",
+            "part-s000of99999999999999-000001.parquet",
+            "part-s000of001-99999999999999999999.parquet",
+            "part-s000of001-18446744073709551615.parquet.tmp",
+        ] {
+            assert!(check_part_name(bad).is_err(), "{bad}");
+        }
     }
 }

@@ -543,7 +543,7 @@ fn hex(bytes: &[u8]) -> String {
 }
 
 /// SHA-256 of the campaign text followed by the base scene text, hex.
-fn spec_hash(spec_text: &str, base_text: &str) -> String {
+pub(crate) fn spec_hash(spec_text: &str, base_text: &str) -> String {
     let mut h = Sha256::new();
     h.update(spec_text.as_bytes());
     h.update(b"\n\0base scene\0\n");
