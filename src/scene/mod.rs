@@ -151,6 +151,7 @@ impl Scene {
         let mut masses = vec![element_mass; n + 1];
         masses[0] = 0.5 * element_mass + spec.orbiter.mass_kg;
         masses[n] = 0.5 * element_mass + spec.probe.mass_kg;
+        check_masses(spec, &tether, tether_mass, &masses)?;
 
         let drag = drag_of(spec, &planet, l0);
 
@@ -194,6 +195,18 @@ impl Scene {
             ));
         }
         let dt = duration / steps;
+        check_derived(&Derived {
+            spec,
+            drag: drag.as_ref(),
+            x0: &x0,
+            v0: &v0,
+            period,
+            duration,
+            omega_max,
+            omega_exact,
+            dt,
+            steps,
+        })?;
 
         Ok(Scene {
             name: spec.name.clone(),
@@ -241,6 +254,170 @@ impl Scene {
     pub fn duration(&self) -> f64 {
         self.dt * self.steps as f64
     }
+}
+
+/// The quantities [`Scene::build`] derives from the inputs, for [`check_derived`].
+struct Derived<'a> {
+    spec: &'a SceneSpec,
+    drag: Option<&'a AtmosphericDrag>,
+    x0: &'a [V3],
+    v0: &'a [V3],
+    period: f64,
+    duration: f64,
+    omega_max: f64,
+    omega_exact: f64,
+    dt: f64,
+    steps: f64,
+}
+
+/// Checks what the scene is built of (issue 16, class 4): each input is checked alone by
+/// [`SceneSpec::validate`], but their products can overflow or underflow (a diameter of 1e200
+/// gives an infinite mass, one of 1e-300 a zero cross-section) and the run would "diverge" in
+/// its first step. Every mass, area, stiffness, frequency, the initial state, the step and
+/// the duration must be finite (and positive where a zero is meaningless); the error names
+/// the input keys the quantity is made of.
+fn check_masses(
+    spec: &SceneSpec,
+    tether: &ElasticTether,
+    tether_mass: f64,
+    masses: &[f64],
+) -> Result<(), SpecError> {
+    let t = &spec.tether;
+    let fail = |key: &str, value: f64, what: String| Err(SpecError::new(key, value, what));
+    let usable = |x: f64| x.is_finite() && x >= f64::MIN_POSITIVE;
+    if !usable(tether.area) {
+        return fail(
+            "tether.diameter_m",
+            t.diameter_m,
+            format!(
+                "a diameter whose cross-section pi d^2/4 is a finite number > 0 (here {:e} m^2)",
+                tether.area
+            ),
+        );
+    }
+    if !usable(tether.element_length) {
+        return fail(
+            "tether.length_m",
+            t.length_m,
+            format!(
+                "a length whose elements (tether.length_m / tether.segments) are finite and > 0 \
+                 (here {:e} m)",
+                tether.element_length
+            ),
+        );
+    }
+    let stiffness = tether.youngs_modulus * tether.area / tether.element_length;
+    if !usable(stiffness) {
+        return fail(
+            "tether.diameter_m",
+            t.diameter_m,
+            format!(
+                "a tether whose element stiffness E A / l0 (tether.youngs_modulus_pa, \
+                 tether.diameter_m, tether.length_m, tether.segments) is finite and > 0 (here \
+                 {stiffness:e} N/m)"
+            ),
+        );
+    }
+    if !tether_mass.is_finite() || (!t.massless && tether_mass < f64::MIN_POSITIVE) {
+        return fail(
+            "tether.diameter_m",
+            t.diameter_m,
+            format!(
+                "a tether whose mass density x pi d^2/4 x length (tether.density_kg_per_m3, \
+                 tether.diameter_m, tether.length_m) is finite and > 0 (here {:e} kg)",
+                tether_mass
+            ),
+        );
+    }
+    let n = masses.len() - 1;
+    for (i, &m) in masses.iter().enumerate() {
+        if !usable(m) {
+            let (key, value) = match i {
+                0 => ("orbiter.mass_kg", spec.orbiter.mass_kg),
+                i if i == n => ("probe.mass_kg", spec.probe.mass_kg),
+                _ => ("tether.diameter_m", t.diameter_m),
+            };
+            return fail(
+                key,
+                value,
+                format!("masses whose node masses are finite and > 0 (node {i}: {m:e} kg)"),
+            );
+        }
+    }
+    Ok(())
+}
+
+/// The rest of [`check_masses`]: frequencies, drag areas, the initial state, the duration and
+/// the step.
+fn check_derived(d: &Derived<'_>) -> Result<(), SpecError> {
+    let t = &d.spec.tether;
+    let spec = d.spec;
+    let fail = |key: &str, value: f64, what: String| Err(SpecError::new(key, value, what));
+    let usable = |x: f64| x.is_finite() && x >= f64::MIN_POSITIVE;
+    if !(d.omega_max.is_finite() && d.omega_exact.is_finite()) {
+        return fail(
+            "tether.diameter_m",
+            t.diameter_m,
+            format!(
+                "a tether whose highest axial frequency is finite (here {:e} rad/s; from \
+                 tether.youngs_modulus_pa, tether.diameter_m, tether.length_m, \
+                 tether.segments and the masses)",
+                d.omega_max
+            ),
+        );
+    }
+    if let Some(drag) = d.drag {
+        let areas = drag.half_cds.iter().chain(drag.cross_flow.iter().flatten());
+        if let Some(a) = areas.copied().find(|a| !a.is_finite()) {
+            return fail(
+                "tether.diameter_m",
+                t.diameter_m,
+                format!(
+                    "drag areas C_d x diameter x element length (tether.drag_coefficient, \
+                     tether.diameter_m, tether.length_m, orbiter/probe frontal_area_m2) that \
+                     are finite (here {a:e} m^2)"
+                ),
+            );
+        }
+    }
+    let state_ok =
+        d.x0.iter()
+            .chain(d.v0)
+            .all(|v| v.iter().all(|c| c.is_finite()));
+    if !state_ok || !d.period.is_finite() {
+        return fail(
+            "orbit.eccentricity",
+            spec.orbit.eccentricity,
+            "orbital elements giving a finite initial state and period (orbit.*,              planet.gm_m3_per_s2, orbit.spin_rate_rad_per_s)"
+                .to_string(),
+        );
+    }
+    if !(d.duration.is_finite() && d.duration > 0.0) {
+        let (key, value) = match (spec.run.duration_s, spec.run.duration_orbits) {
+            (Some(s), _) => ("run.duration_s", s),
+            (None, Some(o)) => ("run.duration_orbits", o),
+            (None, None) => ("run.duration_orbits", 1.0),
+        };
+        return fail(
+            key,
+            value,
+            format!(
+                "a finite duration > 0 (here {:e} s from an orbit period of {:e} s)",
+                d.duration, d.period
+            ),
+        );
+    }
+    if !(usable(d.dt) && d.steps.is_finite()) {
+        return fail(
+            "integrator.dt_s",
+            spec.integrator.dt_s.unwrap_or(d.dt),
+            format!(
+                "a step that is a finite number > 0 (here {:e} s over {} s)",
+                d.dt, d.duration
+            ),
+        );
+    }
+    Ok(())
 }
 
 /// The material of the tether: Spectra 2000 with the spec's overrides.
