@@ -28,7 +28,7 @@ impl SpecError {
     ) -> Self {
         SpecError {
             key: key.into(),
-            value: value.to_string(),
+            value: short_value(value.to_string()),
             allowed: allowed.into(),
             file: None,
         }
@@ -63,6 +63,28 @@ impl SpecError {
             self.allowed = format!("in {prefix}: {}", self.allowed);
         }
         self
+    }
+}
+
+/// Longest value shown in a message, in characters (longer ones end in `…`).
+pub const MAX_SHOWN_VALUE: usize = 80;
+
+/// A value as a message shows it (issue 16, class 7): a number printed with hundreds of digits
+/// (`1e200` as `f64` displays every digit) in exponent form, anything longer than
+/// [`MAX_SHOWN_VALUE`] characters cut.
+pub fn short_value(s: String) -> String {
+    if s.len() > 24
+        && let Ok(x) = s.parse::<f64>()
+    {
+        return format!("{x:e}");
+    }
+    if s.chars().count() > MAX_SHOWN_VALUE {
+        format!(
+            "{}…",
+            s.chars().take(MAX_SHOWN_VALUE - 3).collect::<String>()
+        )
+    } else {
+        s
     }
 }
 
