@@ -203,7 +203,39 @@ pub fn check(a: &CheckArgs) -> Result<u8, Error> {
     let c = Campaign::from_file(&a.spec)?;
     let threads = thread_count(a.threads.unwrap_or(0));
     print!("{}", describe(&c));
-    print!("{}", estimate(&c, threads).render());
+    let e = estimate(&c, threads);
+    print!("{}", e.render());
+    // "valid" must not be said of a campaign whose sampled runs are invalid (issue 16,
+    // class 5): a grid point is the user's input, so any invalid one is refused; a
+    // Monte-Carlo draw may legitimately fall outside the valid range (it becomes an
+    // `invalid_parameters` row), so some invalid draws are a loud warning and all of them
+    // a refusal.
+    if let Some((id, why)) = &e.first_invalid {
+        let all = e.sampled_invalid == e.sampled;
+        let what = format!(
+            "{} of {} sampled runs have invalid parameters (run {id}: {why})",
+            e.sampled_invalid, e.sampled
+        );
+        if all || !c.is_monte_carlo() {
+            return Err(Error::Refused(format!(
+                "{}: {what}; {}",
+                a.spec.display(),
+                if c.is_monte_carlo() {
+                    "every sampled draw is invalid: fix the dispersions or the base scene"
+                } else {
+                    "fix the axis values"
+                }
+            )));
+        }
+        eprintln!("warning: {what}; they become invalid_parameters rows (check the dispersions)");
+        println!(
+            "ok: {} is valid, but {} of {} sampled runs have invalid parameters",
+            a.spec.display(),
+            e.sampled_invalid,
+            e.sampled
+        );
+        return Ok(0);
+    }
     println!("ok: {} is valid", a.spec.display());
     Ok(0)
 }

@@ -33,6 +33,8 @@ pub struct Estimate {
     pub sampled: u64,
     /// Of those, invalid.
     pub sampled_invalid: u64,
+    /// The first invalid sampled run: its id and why.
+    pub first_invalid: Option<(u64, String)>,
     /// Mean node-steps per (valid) run.
     pub mean_node_steps: f64,
     /// Estimated node-steps of the whole campaign.
@@ -75,6 +77,7 @@ pub fn estimate(c: &Campaign, threads: usize) -> Estimate {
     let mut total = 0.0;
     let mut valid = 0u64;
     let mut invalid = 0u64;
+    let mut first_invalid = None;
     let mut calib_scene: Option<(u64, Scene)> = None;
     for i in 0..k {
         let id = if k <= 1 { 0 } else { i * (n - 1) / (k - 1) };
@@ -86,7 +89,10 @@ pub fn estimate(c: &Campaign, threads: usize) -> Estimate {
                     calib_scene = Some((id, s));
                 }
             }
-            Err(_) => invalid += 1,
+            Err(e) => {
+                invalid += 1;
+                first_invalid.get_or_insert((id, e));
+            }
         }
     }
     let mean = if valid > 0 { total / valid as f64 } else { 0.0 };
@@ -131,6 +137,7 @@ pub fn estimate(c: &Campaign, threads: usize) -> Estimate {
         shown,
         sampled: k,
         sampled_invalid: invalid,
+        first_invalid,
         mean_node_steps: mean,
         total_node_steps,
         calibration,

@@ -472,6 +472,29 @@ fn coerce(reference: Option<&toml::Value>, v: toml::Value) -> toml::Value {
     }
 }
 
+/// Refuses a non-integer number `v` for a scene path whose base value is an integer (issue
+/// 16, class 5: `tether.segments = [6, 12.5]` on an axis was rounded while `segments = 12.5`
+/// in a scene is an error). `slack` is the relative distance from an integer still taken as
+/// that integer (the rounding error of a computed linspace value; 0 for values as written).
+fn whole_for_integer(
+    key: &str,
+    path: &str,
+    reference: Option<&toml::Value>,
+    v: &toml::Value,
+    slack: f64,
+) -> Result<(), SpecError> {
+    if let (Some(toml::Value::Integer(_)), toml::Value::Float(f)) = (reference, v)
+        && (f - f.round()).abs() > slack * f.abs().max(1.0)
+    {
+        return Err(SpecError::new(
+            key,
+            show(v),
+            format!("an integer: `{path}` takes whole numbers (they are not rounded)"),
+        ));
+    }
+    Ok(())
+}
+
 /// Applies `path = value` to a copy of `base` and deserialises the scene.
 /// `Err(None)` when the path is not a scene parameter (unknown key, or not a leaf), otherwise
 /// the scene's error.
@@ -768,6 +791,7 @@ fn apply_set(spec: &CampaignSpec, base: &LoadedBase) -> Result<FixedBase, SpecEr
     let mut tree = base.value.clone();
     for (path, v) in fixed.iter_mut() {
         let key = format!("set.{path:?}");
+        whole_for_integer(&key, path, paths::get(&full_base, path), v, 0.0)?;
         *v = coerce(paths::get(&full_base, path), v.clone());
         if let Err(e) = try_override(&base.value, path, v.clone()) {
             match e {
@@ -852,6 +876,17 @@ fn resolve_axes(spec: &CampaignSpec, base: &FixedBase) -> Result<Vec<Axis>, Spec
         }
         let (kind, raw) = axis_values(&key, a)?;
         let reference = paths::get(base_tree, &a.path);
+        for (j, v) in raw.iter().enumerate() {
+            // A computed linspace/logspace value may miss an integer by a rounding error.
+            let slack = if kind == AxisKind::Values { 0.0 } else { 1e-9 };
+            whole_for_integer(
+                &format!("{key}.{}[{j}]", kind.as_str()),
+                &a.path,
+                reference,
+                v,
+                slack,
+            )?;
+        }
         let values: Vec<toml::Value> = raw.into_iter().map(|v| coerce(reference, v)).collect();
         for (j, v) in values.iter().enumerate() {
             let vkey = format!("{key}.{}[{j}]", kind.as_str());
