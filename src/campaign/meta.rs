@@ -147,6 +147,13 @@ pub fn read(dir: &Path) -> Result<CampaignMeta, Error> {
     }
     let text = crate::input::read_text_limited(&p, META_FILE, crate::input::MAX_META_BYTES)?;
     let m: CampaignMeta = serde_json::from_str(&text).map_err(|e| {
+        if let Some(field) = bad_field(&text) {
+            return Error::Refused(format!(
+                "{}: not a valid {META_FILE}: {field}; it is written by `aerotether campaign`: \
+                 restore it or start the campaign in a new directory",
+                p.display()
+            ));
+        }
         Error::Refused(format!(
             "{}: not a valid {META_FILE} ({}); it is written by `aerotether campaign`: restore it or start the campaign in a new directory",
             p.display(),
@@ -155,6 +162,48 @@ pub fn read(dir: &Path) -> Result<CampaignMeta, Error> {
     })?;
     m.check().map_err(|e| e.in_file(&p))?;
     Ok(m)
+}
+
+/// The first top-level field of a `campaign.json` text that is missing or of the wrong JSON
+/// type, in words ("field `run_count` is \"many\", allowed: an integer >= 0"); none when the
+/// text is not a JSON object or every field has its type.
+fn bad_field(text: &str) -> Option<String> {
+    use serde_json::Value as J;
+    let v: J = serde_json::from_str(text).ok()?;
+    let o = v.as_object()?;
+    let int = |j: &J| j.as_u64().is_some();
+    let string = |j: &J| j.is_string();
+    let number = |j: &J| j.is_number();
+    let array = |j: &J| j.is_array();
+    type Check = fn(&J) -> bool;
+    let fields: [(&str, Check, &str, bool); 13] = [
+        ("name", string, "a string", true),
+        ("spec_text", string, "a string", true),
+        ("spec_hash", string, "a string", true),
+        ("seed", int, "an integer >= 0", true),
+        ("aerotether_version", string, "a string", true),
+        ("run_count", int, "an integer >= 0", true),
+        ("grid_points", int, "an integer >= 0", true),
+        ("samples", int, "an integer >= 0", true),
+        ("kind", string, "a string", true),
+        ("varied", array, "an array", true),
+        ("strain_limit", number, "a number", true),
+        ("axes", array, "an array", true),
+        ("dispersions", array, "an array", false),
+    ];
+    for (key, ok, allowed, required) in fields {
+        match o.get(key) {
+            None if required => return Some(format!("field `{key}` is missing")),
+            Some(j) if !ok(j) => {
+                return Some(format!(
+                    "field `{key}` is {} (allowed: {allowed})",
+                    crate::error::short_value(j.to_string())
+                ));
+            }
+            _ => {}
+        }
+    }
+    None
 }
 
 /// A serde_json error without serde-internal type names.

@@ -186,13 +186,20 @@ pub fn status(dir: &Path) -> Result<StatusReport, Error> {
     let m = meta::read(dir)?;
     let runs = dir.join(RUNS_DIR);
     let scan = resume::scan(&runs, m.run_count, Some(&m.spec_hash), true)?;
-    let tmp_files = std::fs::read_dir(&runs)
-        .map(|e| {
-            e.flatten()
-                .filter(|e| e.file_name().to_string_lossy().ends_with(".parquet.tmp"))
-                .count()
-        })
-        .unwrap_or(0);
+    let mut tmp_files = 0;
+    for e in std::fs::read_dir(&runs).into_iter().flatten().flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.ends_with(".parquet.tmp") {
+            // A leftover's name is untrusted too (its number would seed a resume's numbering).
+            super::sink::check_part_name(&name).map_err(|why| {
+                Error::Refused(format!(
+                    "{}: not a part file of a campaign (allowed: {why}); move it out of the directory to continue",
+                    e.path().display()
+                ))
+            })?;
+            tmp_files += 1;
+        }
+    }
     let done = scan.ids.distinct();
     let (duplicate_ranges, duplicate_range_count) = ranges(scan.ids.duplicates(), MAX_RANGES);
     let duplicates = scan.ids.duplicates().count() as u64;
