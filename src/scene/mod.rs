@@ -197,6 +197,7 @@ impl Scene {
         let dt = duration / steps;
         check_derived(&Derived {
             spec,
+            masses: &masses,
             drag: drag.as_ref(),
             x0: &x0,
             v0: &v0,
@@ -259,6 +260,7 @@ impl Scene {
 /// The quantities [`Scene::build`] derives from the inputs, for [`check_derived`].
 struct Derived<'a> {
     spec: &'a SceneSpec,
+    masses: &'a [f64],
     drag: Option<&'a AtmosphericDrag>,
     x0: &'a [V3],
     v0: &'a [V3],
@@ -315,6 +317,17 @@ fn check_masses(
                 "a tether whose element stiffness E A / l0 (tether.youngs_modulus_pa, \
                  tether.diameter_m, tether.length_m, tether.segments) is finite and > 0 (here \
                  {stiffness:e} N/m)"
+            ),
+        );
+    }
+    let tension = tether.youngs_modulus * tether.area;
+    if !tension.is_finite() {
+        return fail(
+            "tether.diameter_m",
+            t.diameter_m,
+            format!(
+                "a tether whose tension scale E A (tether.youngs_modulus_pa, tether.diameter_m) \
+                 is finite (here {tension:e} N)"
             ),
         );
     }
@@ -376,6 +389,30 @@ fn check_derived(d: &Derived<'_>) -> Result<(), SpecError> {
                     "drag areas C_d x diameter x element length (tether.drag_coefficient, \
                      tether.diameter_m, tether.length_m, orbiter/probe frontal_area_m2) that \
                      are finite (here {a:e} m^2)"
+                ),
+            );
+        }
+    }
+    // The energies and forces the run evaluates first: each node's kinetic and potential
+    // energy and weight must be finite numbers.
+    let gm = spec.planet().gm;
+    let n = d.x0.len() - 1;
+    for (i, (x, v)) in d.x0.iter().zip(d.v0).enumerate() {
+        let m = d.masses[i];
+        let r = x.norm();
+        let scales = [0.5 * m * v.norm_squared(), gm * m / r, gm * m / (r * r)];
+        if let Some(bad) = scales.into_iter().find(|e| !e.is_finite()) {
+            let (key, value) = match i {
+                0 => ("orbiter.mass_kg", spec.orbiter.mass_kg),
+                i if i == n => ("probe.mass_kg", spec.probe.mass_kg),
+                _ => ("tether.diameter_m", t.diameter_m),
+            };
+            return fail(
+                key,
+                value,
+                format!(
+                    "a mass whose energies and weight at the initial state are finite (node {i}: \
+                     {m:e} kg gives {bad:e})"
                 ),
             );
         }
