@@ -34,12 +34,13 @@ impl SpecError {
         }
     }
 
-    /// A TOML syntax, type or unknown-key error (its message already names the key and line).
+    /// A TOML syntax, type or unknown-key error (its message already names the key and line;
+    /// serde's type names are put in words, [`serde_in_words`]).
     pub fn parse(message: String) -> Self {
         SpecError {
             key: String::new(),
             value: String::new(),
-            allowed: message.trim_end().to_string(),
+            allowed: serde_in_words(message.trim_end()),
             file: None,
         }
     }
@@ -64,6 +65,68 @@ impl SpecError {
         }
         self
     }
+}
+
+/// A serde/TOML error message in the words of a spec (issue 16, class 7): no Rust type names
+/// (`u32`, `f64`, `struct MonteCarloSpec with 2 elements`, `unit variant`), "invalid type" as
+/// "wrong type", sequences as arrays and maps as tables.
+pub fn serde_in_words(message: &str) -> String {
+    let mut out = String::with_capacity(message.len());
+    for (i, line) in message.split('\n').enumerate() {
+        if i > 0 {
+            out.push('\n');
+        }
+        out.push_str(&line_in_words(line));
+    }
+    out
+}
+
+fn line_in_words(line: &str) -> String {
+    let mut l = line.replace("invalid type: ", "wrong type: ");
+    // "invalid length 2, expected struct X with 2 elements": an array given for a table.
+    if let Some(rest) = l.strip_prefix("invalid length ")
+        && let Some((_, expected)) = rest.split_once(", expected ")
+        && expected.starts_with("struct ")
+    {
+        return "wrong type: an array where a table is expected".to_string();
+    }
+    for (from, to) in [
+        (
+            "expected unit variant",
+            "expected a string (one of the names)",
+        ),
+        ("unit variant", "a name"),
+        ("expected a sequence", "expected an array"),
+        ("expected a map", "expected a table"),
+        (", sequence,", ", array,"),
+        (": sequence,", ": an array,"),
+        (": map,", ": a table,"),
+    ] {
+        l = l.replace(from, to);
+    }
+    for (ty, words) in [
+        ("usize", "an integer >= 0"),
+        ("u64", "an integer >= 0"),
+        ("u32", "an integer >= 0"),
+        ("u16", "an integer >= 0"),
+        ("u8", "an integer >= 0"),
+        ("i64", "an integer"),
+        ("i32", "an integer"),
+        ("f64", "a number"),
+        ("f32", "a number"),
+    ] {
+        if let Some(head) = l.strip_suffix(&format!("expected {ty}")) {
+            l = format!("{head}expected {words}");
+        }
+    }
+    if let Some(at) = l.find("expected struct ") {
+        let tail = &l[at + "expected struct ".len()..];
+        let end = tail
+            .find(|c: char| !c.is_alphanumeric() && c != '_')
+            .unwrap_or(tail.len());
+        l = format!("{}expected a table{}", &l[..at], &tail[end..]);
+    }
+    l
 }
 
 /// Longest value shown in a message, in characters (longer ones end in `…`).
@@ -134,6 +197,28 @@ impl Error {
     /// An I/O failure on `path`: "cannot WHAT PATH: ERROR".
     pub fn io(what: &str, path: &Path, e: impl fmt::Display) -> Self {
         Error::Io(format!("cannot {what} {}: {e}", path.display()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn serde_wording_is_translated() {
+        let m = serde_in_words("invalid type: floating point `12.5`, expected u32\nin `tether`");
+        assert_eq!(
+            m,
+            "wrong type: floating point `12.5`, expected an integer >= 0\nin `tether`"
+        );
+        let m = serde_in_words("invalid length 2, expected struct MonteCarloSpec with 2 elements");
+        assert!(!m.contains("struct") && m.contains("array"), "{m}");
+        let m = serde_in_words("invalid type: map, expected unit variant");
+        assert!(!m.contains("unit variant"), "{m}");
+        let m = serde_in_words("invalid type: integer `3`, expected struct RangeSpec");
+        assert_eq!(m, "wrong type: integer `3`, expected a table");
+        assert_eq!(short_value(format!("{}", 1e200)), "1e200");
+        assert!(short_value("x".repeat(300)).chars().count() <= MAX_SHOWN_VALUE);
     }
 }
 

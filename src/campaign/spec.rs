@@ -398,7 +398,7 @@ fn located(prefix: &str, node: &toml::Value, e: toml::de::Error) -> SpecError {
     {
         return SpecError::new(key, value, expected_in_words(expected));
     }
-    SpecError::new(key, value, message)
+    SpecError::new(key, value, crate::error::serde_in_words(&message))
 }
 
 /// What serde's "expected …" of a type error means in a spec: `f64` is a number, `struct X` a
@@ -409,8 +409,9 @@ fn expected_in_words(expected: &str) -> String {
         "u64" | "u32" | "u16" | "u8" | "usize" => "an integer >= 0".into(),
         "i64" | "i32" | "i16" | "i8" | "isize" => "an integer".into(),
         "a map" => "a table".into(),
+        "a sequence" => "an array".into(),
         e if e.starts_with("struct ") => "a table".into(),
-        e => e.to_string(),
+        e => crate::error::serde_in_words(e),
     }
 }
 
@@ -443,6 +444,36 @@ fn parse_spec(root: &toml::Value) -> Result<CampaignSpec, SpecError> {
         }
     }
     deserialize_at::<CampaignSpec>("", root)
+}
+
+/// Refuses a scene file given where a campaign is expected (issue 16, class 7): its top-level
+/// tables are a scene's and it has none of a campaign's keys.
+fn wrong_kind_of_file(root: &toml::Value) -> Result<(), SpecError> {
+    let Some(t) = root.as_table() else {
+        return Ok(());
+    };
+    let campaign_keys = ["base", "base_scene", "axes", "set", "monte_carlo"];
+    let scene_keys = [
+        "orbiter",
+        "probe",
+        "tether",
+        "orbit",
+        "run",
+        "planet",
+        "integrator",
+    ];
+    if !campaign_keys.iter().any(|k| t.contains_key(*k))
+        && let Some(k) = scene_keys.iter().find(|k| t.contains_key(**k))
+    {
+        return Err(SpecError::new(
+            *k,
+            format!("[{k}] (a scene table)"),
+            "a campaign file (name, base or [base_scene], [set], [[axes]], [monte_carlo]): this \
+             looks like a scene file; run it with `aerotether run`, or name it in a campaign \
+             as `base = \"FILE\"`",
+        ));
+    }
+    Ok(())
 }
 
 /// Flattens `set` (dotted keys or nested tables) into (path, value) pairs.
@@ -1201,6 +1232,7 @@ impl Campaign {
         text: &str,
         spec_path: Option<&Path>,
     ) -> Result<Campaign, SpecError> {
+        wrong_kind_of_file(&root)?;
         let spec = parse_spec(&root)?;
         let name = campaign_name(&spec, spec_path)?;
         let loaded = load_base(&spec, spec_path)?;

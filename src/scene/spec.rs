@@ -439,10 +439,37 @@ impl Default for MissionSpec {
     }
 }
 
+/// The error for a campaign, sizing or target file given where a scene is expected (issue 16,
+/// class 7), if `text` is one: it has a campaign's top-level keys.
+fn campaign_given(text: &str) -> Option<SpecError> {
+    let t: toml::Table = toml::from_str(text).ok()?;
+    let (key, what) = if t.contains_key("sizing") {
+        ("sizing", "a sizing spec: run it with `aerotether size`")
+    } else if t.contains_key("target") {
+        ("target", "a target spec: run it with `aerotether target`")
+    } else {
+        let k = ["base", "base_scene", "axes", "set", "monte_carlo"]
+            .into_iter()
+            .find(|k| t.contains_key(*k))?;
+        (
+            k,
+            "a campaign file: run it with `aerotether campaign`, or give its base scene",
+        )
+    };
+    Some(SpecError::new(
+        key,
+        format!("`{key}` (a campaign key)"),
+        format!(
+            "a scene file ([orbiter], [probe], [tether], [orbit], [run], ...): this looks like {what}"
+        ),
+    ))
+}
+
 impl SceneSpec {
     /// Parses a scene from TOML text. Unknown keys and wrong types are errors naming the key.
     pub fn from_toml_str(text: &str) -> Result<Self, SpecError> {
-        let spec: SceneSpec = toml::from_str(text).map_err(|e| SpecError::parse(e.to_string()))?;
+        let spec: SceneSpec = toml::from_str(text)
+            .map_err(|e| campaign_given(text).unwrap_or_else(|| SpecError::parse(e.to_string())))?;
         spec.validate()?;
         Ok(spec)
     }
