@@ -356,7 +356,7 @@ fn part_name(template: usize, (k, n, s): (u64, u64, u64)) -> String {
     match template {
         0 => format!("part-s{k:03}of{n:03}-{s:06}.parquet"),
         1 => format!("part-s{k:03}of{n:03}-{s:06}.parquet.tmp"),
-        2 => format!("part-s{}of001-{s:06}.parquet", k % 1),
+        2 => format!("part-s{:03}of004-{:06}.parquet", k % 4, s % 100),
         3 => format!("part-{k}.parquet"),
         4 => format!("x{s}.parquet"),
         _ => format!("part-s000of001-{:06}.parquet", s % 1000),
