@@ -121,13 +121,15 @@ fn run_spec(a: &RunArgs) -> Result<SceneSpec, SpecError> {
         return SceneSpec::from_file(&a.scene);
     }
     let value = paths::read_with_sets(&a.scene, &a.set)?;
-    SceneSpec::from_toml_value(value).map_err(|e| e.in_file(&a.scene))
+    SceneSpec::from_toml_value(value)
+        .map_err(|e| paths::name_option(e, &a.set, &[]).in_file(&a.scene))
 }
 
 fn cmd_run(a: &RunArgs) -> Result<u8, Error> {
     let (path, out, quiet) = (&a.scene, &a.out, a.quiet);
     let spec = run_spec(a)?;
-    let scene = Scene::build(&spec).map_err(|e| e.in_file(path))?;
+    let scene =
+        Scene::build(&spec).map_err(|e| paths::name_option(e, &a.set, &[]).in_file(path))?;
     if !quiet {
         eprintln!(
             "{}: {} nodes, {} steps of {:.4} s ({:.1} h), mode {}, rho_b {}",

@@ -577,3 +577,57 @@ fn issue16_class7_messages() {
     assert!(!out.exists(), "nothing may be written");
     finish(failures);
 }
+
+/// Class 7: an error caused by a command-line option names the option (`--set KEY`,
+/// `--segments`), not only the scene key it became.
+#[test]
+fn issue16_class7_options_named() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = write_spec(tmp.path(), "unused", "");
+    let scene = scene.with_file_name("base.toml");
+    let sc = scene.to_str().unwrap();
+    let out = tmp.path().join("out");
+    let o = out.to_str().unwrap();
+    let cases: Vec<(&str, Vec<&str>, Vec<&str>)> = vec![
+        (
+            "--set of a non-integer segment count",
+            vec!["run", sc, "--out", o, "--set", "tether.segments=12.5"],
+            vec!["`--set tether.segments`", "12.5", "an integer"],
+        ),
+        (
+            "--set of a negative length",
+            vec!["run", sc, "--out", o, "--set", "tether.length_m=-5"],
+            vec!["`--set tether.length_m`", "-5"],
+        ),
+        (
+            "--set of a huge diameter",
+            vec!["run", sc, "--out", o, "--set", "tether.diameter_m=1e200"],
+            vec!["`--set tether.diameter_m`", "1e200"],
+        ),
+        (
+            "converge --segments 0",
+            vec!["converge", sc, "--out", o, "--no-plot", "--segments", "0,6"],
+            vec!["`--segments`", "0"],
+        ),
+        (
+            "converge --segments above the limit",
+            vec![
+                "converge",
+                sc,
+                "--out",
+                o,
+                "--no-plot",
+                "--segments",
+                "6,100001",
+            ],
+            vec!["`--segments`", "100001"],
+        ),
+    ];
+    let mut failures = Vec::new();
+    for (what, args, needles) in &cases {
+        let r = run(args);
+        refused(what, &r, needles, &mut failures);
+    }
+    assert!(!out.exists(), "nothing may be written");
+    finish(failures);
+}

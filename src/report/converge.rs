@@ -129,8 +129,9 @@ fn levels(a: &ConvergeArgs) -> Result<(String, Vec<f64>, Vec<Level>), SpecError>
         let count = i64::try_from(n)
             .map_err(|_| SpecError::new("--segments", n, "a segment count below 2^63"))?;
         paths::set(&mut v, SEGMENTS_PATH, toml::Value::Integer(count))?;
-        let spec = SceneSpec::from_toml_value(v).map_err(|e| e.in_file(&a.scene))?;
-        let scene = Scene::build(&spec).map_err(|e| e.in_file(&a.scene))?;
+        let option = |e| paths::name_option(e, &a.set, &[(SEGMENTS_PATH, "--segments")]);
+        let spec = SceneSpec::from_toml_value(v).map_err(|e| option(e).in_file(&a.scene))?;
+        let scene = Scene::build(&spec).map_err(|e| option(e).in_file(&a.scene))?;
         let spec_value = toml::Value::try_from(&spec)
             .map_err(|e| SpecError::io(format!("cannot write the scene as TOML: {e}")))?;
         name.clone_from(&spec.name);

@@ -74,3 +74,70 @@ pub fn read_with_sets(
     }
     Ok(value)
 }
+
+/// Names the command-line option a scene error comes from (issue 16, class 7): an error on a
+/// key given as `--set KEY=VALUE` names `--set KEY` (and the value as given), an error on a
+/// scene key that an option became (`options`: (scene key, option), e.g. (`tether.segments`,
+/// `--segments`)) names the option. Other errors are returned unchanged.
+pub fn name_option(
+    e: SpecError,
+    sets: &[(String, toml::Value)],
+    options: &[(&str, &str)],
+) -> SpecError {
+    // A type error carries its key at the end of its message: "…\nin `tether.segments`".
+    let (key, message) = if e.key.is_empty() {
+        match e.allowed.rsplit_once("\nin `") {
+            Some((m, k)) => (k.trim().trim_end_matches('`').to_string(), Some(m.trim())),
+            None => return e,
+        }
+    } else {
+        (e.key.clone(), None)
+    };
+    let allowed = |m: &str| {
+        m.split_once(", expected ")
+            .map(|(_, x)| x.to_string())
+            .unwrap_or_else(|| m.to_string())
+    };
+    let renamed = if let Some((_, option)) = options.iter().find(|(k, _)| *k == key) {
+        Some(option.to_string())
+    } else if sets.iter().any(|(k, _)| *k == key) {
+        Some(format!("--set {key}"))
+    } else {
+        None
+    };
+    let Some(option) = renamed else {
+        return e;
+    };
+    let value = match (message, sets.iter().find(|(k, _)| *k == key)) {
+        (Some(_), Some((_, v))) => crate::campaign::spec::show(v),
+        _ => e.value.clone(),
+    };
+    SpecError {
+        key: option,
+        value,
+        allowed: message.map(allowed).unwrap_or(e.allowed),
+        file: e.file,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn options_are_named() {
+        let sets = vec![("tether.segments".to_string(), toml::Value::Float(12.5))];
+        let e = SpecError::parse(
+            "invalid type: floating point `12.5`, expected u32\nin `tether.segments`".into(),
+        );
+        let e = name_option(e, &sets, &[]);
+        assert_eq!(e.key, "--set tether.segments");
+        assert_eq!(e.value, "12.5");
+        assert_eq!(e.allowed, "an integer >= 0");
+        let e = SpecError::new("tether.segments", 0, "an integer from 1 to 100000");
+        let e = name_option(e, &[], &[("tether.segments", "--segments")]);
+        assert_eq!(e.key, "--segments");
+        let e = SpecError::new("tether.length_m", -1, "a finite number > 0");
+        assert_eq!(name_option(e.clone(), &sets, &[]), e);
+    }
+}
