@@ -34,8 +34,9 @@
 //! becomes a row with status `invalid_parameters`.
 //!
 //! Values are typed by the base scene: a path whose base value is an integer (`tether.segments`,
-//! `integrator.max_iterations`) receives integers (axis values and draws are rounded), a float
-//! path receives floats (an integer written in the campaign is widened).
+//! `integrator.max_iterations`) receives integers (an axis or `[set]` value must be a whole
+//! number, a computed linspace value within 1e-9 of one; draws are rounded), a float path
+//! receives floats (an integer written in the campaign is widened).
 
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
@@ -488,7 +489,8 @@ fn flatten(prefix: &str, table: &toml::Table, out: &mut Vec<(String, toml::Value
 }
 
 /// Types a value for the scene path whose reference (base) value is `reference`: integers for
-/// integer paths (rounded), floats for float paths.
+/// integer paths (a whole number, checked by [`whole_for_integer`], or a linspace value within
+/// its rounding error of one), floats for float paths.
 fn coerce(reference: Option<&toml::Value>, v: toml::Value) -> toml::Value {
     match (reference, v) {
         (Some(toml::Value::Integer(_)), toml::Value::Float(f))
