@@ -173,6 +173,21 @@ fn issue16_class1_and_6_untrusted_directories() {
         if listing(&dir) != before {
             failures.push(format!("resume: {what}: the directory changed"));
         }
+        // slurm reads only campaign.json (the part files are the tasks' business).
+        if needles[0] == "campaign.json" {
+            let o = run(&[
+                "slurm",
+                spec.to_str().unwrap(),
+                "--out",
+                dir.to_str().unwrap(),
+                "--shards",
+                "2",
+            ]);
+            refused(&format!("slurm: {what}"), &o, &needles, &mut failures);
+            if listing(&dir) != before {
+                failures.push(format!("slurm: {what}: the directory changed"));
+            }
+        }
     }
     finish(failures);
 }

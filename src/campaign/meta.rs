@@ -294,15 +294,21 @@ pub fn prepare_dir(dir: &Path, c: &Campaign) -> Result<CampaignMeta, Error> {
     let io = |what: &str, p: &Path, e: std::io::Error| {
         Error::Io(format!("cannot {what} {}: {e}", p.display()))
     };
-    std::fs::create_dir_all(dir.join(super::sink::RUNS_DIR))
-        .map_err(|e| io("create", &dir.join(super::sink::RUNS_DIR), e))?;
     let p = meta_path(dir);
-    let mine = CampaignMeta::of(c);
-    if p.exists() {
+    // The description already there is checked before anything is created (issue 16, class 6).
+    let existing = if p.exists() {
         let theirs = read(dir)?;
         check_same(dir, &theirs, c)?;
+        Some(theirs)
+    } else {
+        None
+    };
+    std::fs::create_dir_all(dir.join(super::sink::RUNS_DIR))
+        .map_err(|e| io("create", &dir.join(super::sink::RUNS_DIR), e))?;
+    if let Some(theirs) = existing {
         return Ok(theirs);
     }
+    let mine = CampaignMeta::of(c);
     let json = serde_json::to_string_pretty(&mine).map_err(|e| Error::Io(e.to_string()))?;
     write_atomic(&p, json.as_bytes()).map_err(|e| io("write", &p, e))?;
     // Another process (a shard started at the same moment) may have written it first: the
