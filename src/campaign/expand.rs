@@ -126,6 +126,10 @@ duration_s = 10.0
 "#;
 
     fn campaign(extra: &str) -> Campaign {
+        Campaign::from_text(&campaign_text(extra), None).unwrap()
+    }
+
+    fn campaign_text(extra: &str) -> String {
         let mut text = String::from("name = \"t\"\nseed = 5\n");
         text.push_str(extra);
         text.push_str("\n[base_scene]\n");
@@ -138,7 +142,7 @@ duration_s = 10.0
                 text.push('\n');
             }
         }
-        Campaign::from_text(&text, None).unwrap()
+        text
     }
 
     #[test]
@@ -197,7 +201,7 @@ sigma = 100.0
             r#"
 [[axes]]
 path = "tether.segments"
-linspace = { start = 2, stop = 5, num = 3 }
+linspace = { start = 2, stop = 6, num = 3 }
 "#,
         );
         let v: Vec<_> = (0..3)
@@ -208,8 +212,25 @@ linspace = { start = 2, stop = 5, num = 3 }
             vec![
                 Some(toml::Value::Integer(2)),
                 Some(toml::Value::Integer(4)),
-                Some(toml::Value::Integer(5))
+                Some(toml::Value::Integer(6))
             ]
+        );
+    }
+
+    #[test]
+    fn issue16_non_integer_linspace_of_an_integer_path_is_refused() {
+        // 2, 3.5, 5 used to become 2, 4, 5 (rounded); a scene refuses 3.5 segments.
+        let text = campaign_text(
+            r#"
+[[axes]]
+path = "tether.segments"
+linspace = { start = 2, stop = 5, num = 3 }
+"#,
+        );
+        let e = Campaign::from_text(&text, None).unwrap_err();
+        assert_eq!(
+            (e.key.as_str(), e.value.as_str()),
+            ("axes[0].linspace[1]", "3.5")
         );
     }
 }
