@@ -129,7 +129,8 @@ fn bad_lists_exit_2_before_any_run() {
         (&["--dt-factors", "1,0"], "--dt-factors"),
         (&["--dt-factors", "1.5"], "(0, 1]"),
         (&["--set", "tether.segments=3"], "tether.segments"),
-        (&["--segments", "0"], "tether.segments"),
+        // The option, not the scene key it becomes (issue 16 class 7).
+        (&["--segments", "0"], "`--segments`: 0"),
     ];
     for (k, (extra, needle)) in cases.iter().enumerate() {
         let out = tmp.path().join(format!("out{k}"));
