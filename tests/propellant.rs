@@ -96,7 +96,8 @@ fn bad_isp_is_rejected_naming_the_key() {
     // Through the binary: exit 2 naming the key; an unknown [mission] key too.
     let dir = tempfile::tempdir().unwrap();
     for (set, key) in [
-        ("mission.isp_s=-1", "`mission.isp_s`"),
+        // The option as given (issue 16 class 7).
+        ("mission.isp_s=-1", "`--set mission.isp_s`"),
         ("mission.isp=300", "isp"),
     ] {
         let o = Command::new(env!("CARGO_BIN_EXE_aerotether"))
