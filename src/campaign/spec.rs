@@ -34,8 +34,9 @@
 //! becomes a row with status `invalid_parameters`.
 //!
 //! Values are typed by the base scene: a path whose base value is an integer (`tether.segments`,
-//! `integrator.max_iterations`) receives integers (axis values and draws are rounded), a float
-//! path receives floats (an integer written in the campaign is widened).
+//! `integrator.max_iterations`) receives integers (an axis or `[set]` value must be a whole
+//! number, a computed linspace value within 1e-9 of one; draws are rounded), a float path
+//! receives floats (an integer written in the campaign is widened).
 
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
@@ -401,7 +402,7 @@ fn located(prefix: &str, node: &toml::Value, e: toml::de::Error) -> SpecError {
     {
         return SpecError::new(key, value, expected_in_words(expected));
     }
-    SpecError::new(key, value, message)
+    SpecError::new(key, value, crate::error::serde_in_words(&message))
 }
 
 /// What serde's "expected …" of a type error means in a spec: `f64` is a number, `struct X` a
@@ -412,8 +413,9 @@ fn expected_in_words(expected: &str) -> String {
         "u64" | "u32" | "u16" | "u8" | "usize" => "an integer >= 0".into(),
         "i64" | "i32" | "i16" | "i8" | "isize" => "an integer".into(),
         "a map" => "a table".into(),
+        "a sequence" => "an array".into(),
         e if e.starts_with("struct ") => "a table".into(),
-        e => e.to_string(),
+        e => crate::error::serde_in_words(e),
     }
 }
 
@@ -448,6 +450,36 @@ fn parse_spec(root: &toml::Value) -> Result<CampaignSpec, SpecError> {
     deserialize_at::<CampaignSpec>("", root)
 }
 
+/// Refuses a scene file given where a campaign is expected (issue 16, class 7): its top-level
+/// tables are a scene's and it has none of a campaign's keys.
+fn wrong_kind_of_file(root: &toml::Value) -> Result<(), SpecError> {
+    let Some(t) = root.as_table() else {
+        return Ok(());
+    };
+    let campaign_keys = ["base", "base_scene", "axes", "set", "monte_carlo"];
+    let scene_keys = [
+        "orbiter",
+        "probe",
+        "tether",
+        "orbit",
+        "run",
+        "planet",
+        "integrator",
+    ];
+    if !campaign_keys.iter().any(|k| t.contains_key(*k))
+        && let Some(k) = scene_keys.iter().find(|k| t.contains_key(**k))
+    {
+        return Err(SpecError::new(
+            *k,
+            format!("[{k}] (a scene table)"),
+            "a campaign file (name, base or [base_scene], [set], [[axes]], [monte_carlo]): this \
+             looks like a scene file; run it with `aerotether run`, or name it in a campaign \
+             as `base = \"FILE\"`",
+        ));
+    }
+    Ok(())
+}
+
 /// Flattens `set` (dotted keys or nested tables) into (path, value) pairs.
 fn flatten(prefix: &str, table: &toml::Table, out: &mut Vec<(String, toml::Value)>) {
     for (k, v) in table {
@@ -460,7 +492,8 @@ fn flatten(prefix: &str, table: &toml::Table, out: &mut Vec<(String, toml::Value
 }
 
 /// Types a value for the scene path whose reference (base) value is `reference`: integers for
-/// integer paths (rounded), floats for float paths.
+/// integer paths (a whole number, checked by [`whole_for_integer`], or a linspace value within
+/// its rounding error of one), floats for float paths.
 fn coerce(reference: Option<&toml::Value>, v: toml::Value) -> toml::Value {
     match (reference, v) {
         (Some(toml::Value::Integer(_)), toml::Value::Float(f))
@@ -473,6 +506,29 @@ fn coerce(reference: Option<&toml::Value>, v: toml::Value) -> toml::Value {
         }
         (_, v) => v,
     }
+}
+
+/// Refuses a non-integer number `v` for a scene path whose base value is an integer (issue
+/// 16, class 5: `tether.segments = [6, 12.5]` on an axis was rounded while `segments = 12.5`
+/// in a scene is an error). `slack` is the relative distance from an integer still taken as
+/// that integer (the rounding error of a computed linspace value; 0 for values as written).
+fn whole_for_integer(
+    key: &str,
+    path: &str,
+    reference: Option<&toml::Value>,
+    v: &toml::Value,
+    slack: f64,
+) -> Result<(), SpecError> {
+    if let (Some(toml::Value::Integer(_)), toml::Value::Float(f)) = (reference, v)
+        && (f - f.round()).abs() > slack * f.abs().max(1.0)
+    {
+        return Err(SpecError::new(
+            key,
+            show(v),
+            format!("an integer: `{path}` takes whole numbers (they are not rounded)"),
+        ));
+    }
+    Ok(())
 }
 
 /// Applies `path = value` to a copy of `base` and deserialises the scene.
@@ -546,7 +602,7 @@ fn hex(bytes: &[u8]) -> String {
 }
 
 /// SHA-256 of the campaign text followed by the base scene text, hex.
-fn spec_hash(spec_text: &str, base_text: &str) -> String {
+pub(crate) fn spec_hash(spec_text: &str, base_text: &str) -> String {
     let mut h = Sha256::new();
     h.update(spec_text.as_bytes());
     h.update(b"\n\0base scene\0\n");
@@ -725,11 +781,15 @@ fn load_base(spec: &CampaignSpec, spec_path: Option<&Path>) -> Result<LoadedBase
                 .map(Path::to_path_buf)
                 .unwrap_or_default();
             let p = dir.join(file);
-            let text = std::fs::read_to_string(&p).map_err(|e| {
+            let text = crate::input::read_spec_text(&p, "scene file").map_err(|e| {
                 SpecError::new(
                     "base",
-                    format!("{file:?} ({}: {e})", p.display()),
-                    "an existing, readable scene file, relative to the campaign file's directory",
+                    format!("{file:?}"),
+                    format!(
+                        "an existing, readable scene file, relative to the campaign file's \
+                         directory ({})",
+                        e.allowed
+                    ),
                 )
             })?;
             let v: toml::Value = toml::from_str::<toml::Table>(&text)
@@ -767,6 +827,7 @@ fn apply_set(spec: &CampaignSpec, base: &LoadedBase) -> Result<FixedBase, SpecEr
     let mut tree = base.value.clone();
     for (path, v) in fixed.iter_mut() {
         let key = format!("set.{path:?}");
+        whole_for_integer(&key, path, paths::get(&full_base, path), v, 0.0)?;
         *v = coerce(paths::get(&full_base, path), v.clone());
         if let Err(e) = try_override(&base.value, path, v.clone()) {
             match e {
@@ -851,6 +912,17 @@ fn resolve_axes(spec: &CampaignSpec, base: &FixedBase) -> Result<Vec<Axis>, Spec
         }
         let (kind, raw) = axis_values(&key, a)?;
         let reference = paths::get(base_tree, &a.path);
+        for (j, v) in raw.iter().enumerate() {
+            // A computed linspace/logspace value may miss an integer by a rounding error.
+            let slack = if kind == AxisKind::Values { 0.0 } else { 1e-9 };
+            whole_for_integer(
+                &format!("{key}.{}[{j}]", kind.as_str()),
+                &a.path,
+                reference,
+                v,
+                slack,
+            )?;
+        }
         let values: Vec<toml::Value> = raw.into_iter().map(|v| coerce(reference, v)).collect();
         for (j, v) in values.iter().enumerate() {
             let vkey = format!("{key}.{}[{j}]", kind.as_str());
@@ -1136,9 +1208,7 @@ fn row_columns(
 impl Campaign {
     /// Reads and validates a campaign file.
     pub fn from_file(path: &Path) -> Result<Campaign, SpecError> {
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            SpecError::io(format!("cannot read campaign file {}: {e}", path.display()))
-        })?;
+        let text = crate::input::read_spec_text(path, "campaign file")?;
         Campaign::from_text(&text, Some(path))
     }
 
@@ -1177,6 +1247,7 @@ impl Campaign {
         text: &str,
         spec_path: Option<&Path>,
     ) -> Result<Campaign, SpecError> {
+        wrong_kind_of_file(&root)?;
         let spec = parse_spec(&root)?;
         let name = campaign_name(&spec, spec_path)?;
         let loaded = load_base(&spec, spec_path)?;
