@@ -12,7 +12,9 @@ Derived columns are labelled from the quantity they refer to:
   ``peak_strain_exit_{W}s_element``, ``peak_strain_exit_{W}s_time_s``,
   ``slack_events_exit_{W}s`` (count), ``exit_{W}s_complete`` (bool);
 - per-run error estimates ``{q}_error_est`` and chaotic spreads ``{q}_spread``
-  carry the unit and display scale of ``q`` ("Δ apoapse error estimate [km]").
+  carry the unit and display scale of ``q`` ("Δ apoapse error estimate [km]");
+- the accuracy bookkeeping: ``accuracy_met`` (flag), ``refinements`` (count of step
+  halvings) and ``assessment_runs`` (count of runs behind one row).
 """
 
 from __future__ import annotations
@@ -65,6 +67,8 @@ COUNTS = frozenset(
         "steps",
         "step_retries",
         "force_evaluations",
+        "refinements",
+        "assessment_runs",
     }
 )
 
@@ -101,6 +105,8 @@ PRETTY_NAMES: Mapping[str, str] = {
     "mass_benefit_kg": "mass benefit (propellant − tether)",
     "tether_mass_kg": "tether mass",
     "accuracy_met": "accuracy met",
+    "refinements": "step halvings for the accuracy target",
+    "assessment_runs": "runs per row (estimate, refinements, replicas)",
 }
 
 _KM_HINTS = ("altitude", "apoapse", "periapse", "length", "radius", "distance", "range")

@@ -94,6 +94,8 @@ def test_display_scale():
         ("min_probe_altitude_m_spread", "m", "min probe altitude spread (±1 mm periapse) [km]"),
         ("slack_events_pass_error_est", "-", "slack events in pass error estimate (count)"),
         ("accuracy_met", "", "accuracy met"),
+        ("refinements", "-", "step halvings for the accuracy target (count)"),
+        ("assessment_runs", "-", "runs per row (estimate, refinements, replicas) (count)"),
         ("dt_factor", "-", "time-step factor [-]"),
     ],
 )
