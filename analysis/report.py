@@ -493,6 +493,14 @@ def draw_against(
     One value per x: line with markers.  Several runs per x (other parameters
     vary too): median line with a min–max band and the individual runs faint.
     Many distinct x values (sampled parameter): scatter.
+
+    Where the table has ``{y}_error_est`` (Richardson estimate of the error of y at the
+    reported step), black error bars: the run's estimate for one value per x, the median
+    estimate over the runs at that x on the median for grouped x (scatter: one bar per
+    run).  Where it has ``{y}_spread`` (max − min over the periapse replicas), a hatched
+    band of ± half the spread (the median spread for grouped x).  The legend gives the
+    median of estimate / |y| over the runs, so that bars too small to see still say how
+    small they are.  NaN / null estimates draw nothing (never a zero bar).
     """
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     sub = df.filter(pl.col(x).is_not_null())
@@ -510,16 +518,27 @@ def draw_against(
     for i, ycol in enumerate(ycols):
         color = _COLORS[i % len(_COLORS)]
         yf, _ = display_scale(ycol, units)
+        ecol, scol = qn.error_column(ycol), qn.spread_column(ycol)
+        has_err, has_spread = _has_values(sub, ecol), _has_values(sub, scol)
         part = sub.filter(pl.col(ycol).is_not_null()).with_columns(
-            (pl.col(ycol).cast(pl.Float64) * yf).alias("__y")
-        ).filter(pl.col("__y").is_not_nan())
+            (pl.col(ycol).cast(pl.Float64) * yf).alias("__y"),
+            ((pl.col(ecol).cast(pl.Float64) * yf).abs() if has_err else pl.lit(None, pl.Float64)).alias("__e"),
+            ((pl.col(scol).cast(pl.Float64) * yf).abs() if has_spread else pl.lit(None, pl.Float64)).alias("__s"),
+        ).filter(pl.col("__y").is_not_nan()).with_columns(pl.col("__e", "__s").fill_nan(None))
         if part.height == 0:
             continue
         xs = part.get_column("__x").to_numpy()
         ys = part.get_column("__y").to_numpy()
         label = series_label(ycol, units)
+        err_note = _relative_note(part, "__e") if has_err else ""
+        spread_note = _relative_note(part, "__s") if has_spread else ""
         if n_distinct > GROUPED_MAX_DISTINCT:
             ax.scatter(xs, ys, s=10, alpha=0.5, color=color, label=label)
+            if has_err:
+                es = part.get_column("__e").fill_null(np.nan).to_numpy()
+                m = np.isfinite(es)
+                ax.errorbar(xs[m], ys[m], yerr=es[m], fmt="none", ecolor=color, alpha=0.5, elinewidth=0.8,
+                            label=f"{label}: ± error estimate{err_note}")
             continue
         grouped = (
             part.group_by("__x")
@@ -527,20 +546,34 @@ def draw_against(
                 pl.col("__y").median().alias("med"),
                 pl.col("__y").min().alias("lo"),
                 pl.col("__y").max().alias("hi"),
+                pl.col("__e").median().alias("err"),
+                pl.col("__s").median().alias("spread"),
                 pl.len().alias("n"),
             )
             .sort("__x")
         )
         gx = grouped.get_column("__x").to_numpy()
-        if grouped.get_column("n").max() > 1:
+        med = grouped.get_column("med").to_numpy()
+        gerr = grouped.get_column("err").fill_null(np.nan).to_numpy()
+        gspread = grouped.get_column("spread").fill_null(np.nan).to_numpy()
+        several = grouped.get_column("n").max() > 1
+        if several:
             ax.fill_between(
                 gx, grouped.get_column("lo").to_numpy(), grouped.get_column("hi").to_numpy(),
-                color=color, alpha=0.18, label=f"{label} min–max",
+                color=color, alpha=0.12, label=f"{label} min–max over runs",
             )
             ax.scatter(xs, ys, s=8, alpha=0.35, color=color)
-            ax.plot(gx, grouped.get_column("med").to_numpy(), "o-", color=color, label=f"{label} median")
-        else:
-            ax.plot(gx, grouped.get_column("med").to_numpy(), "o-", color=color, label=label)
+        ax.plot(gx, med, "o-", color=color, label=f"{label} median" if several else label)
+        if has_spread and np.isfinite(gspread).any():
+            half = np.where(np.isfinite(gspread), gspread / 2.0, 0.0)
+            what = "median ± ½ median spread" if several else "± ½ spread"
+            ax.fill_between(gx, med - half, med + half, facecolor="none", edgecolor=color, hatch="///",
+                            linewidth=0.0, alpha=0.6, label=f"{label}: {what} (periapse replicas){spread_note}")
+        if has_err and np.isfinite(gerr).any():
+            m = np.isfinite(gerr)
+            what = "median ± median error estimate" if several else "± error estimate"
+            ax.errorbar(gx[m], med[m], yerr=gerr[m], fmt="none", ecolor="black", elinewidth=1.2, capsize=4,
+                        label=f"{label}: {what}{err_note}")
     if hline is not None:
         ax.axhline(hline, color="tab:red", linestyle="--", linewidth=1.2, label=f"strain limit {hline:g}")
     ax.set_xlabel(axis_label(x, units))
@@ -548,8 +581,16 @@ def draw_against(
     if title:
         ax.set_title(f"{title} vs {axis_label(x, units).split(' [')[0]}")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize="small")
+    # beside the axes: with error bars and bands the legend is long and would hide the data
+    ax.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     save(fig, path)
+
+
+def _relative_note(part: pl.DataFrame, col: str) -> str:
+    """``" (median 0.12 % of |y|)"`` for an error or spread column of a plotted series."""
+    rel = part.select((pl.col(col) / pl.col("__y").abs()).alias("r")).get_column("r")
+    rel = rel.filter(rel.is_finite()).drop_nulls()
+    return f" (median {100 * float(rel.median()):.2g} % of |y|)" if rel.len() else ""
 
 
 def _common_ylabel(cols: list[str], units: dict) -> str:
@@ -574,6 +615,32 @@ def _grid(df: pl.DataFrame, value: str):
     return lengths, diameters, z
 
 
+def _grid_error(df: pl.DataFrame, value: str, err: str | None):
+    """On the grid of ``_grid``: the error estimate of the run that holds each cell's max
+    (NaN where none), and the cell's max of value − err and of value + err (err = 0 where
+    missing): a cell fails when the first reaches the limit and is undecided when only the
+    second does, as ``quantities.classify_runs`` judges the runs in it."""
+    lengths = sorted(df.get_column("tether_length_m").unique().to_list())
+    diameters = sorted(df.get_column("tether_diameter_m").unique().to_list())
+    shape = (len(diameters), len(lengths))
+    e_at_max, lo, hi = np.full(shape, np.nan), np.full(shape, np.nan), np.full(shape, np.nan)
+    e = pl.col(err).cast(pl.Float64).abs() if err and err in df.columns else pl.lit(None, pl.Float64)
+    v = pl.col(value).cast(pl.Float64)
+    agg = df.with_columns(e.fill_nan(None).alias("__e")).group_by(["tether_length_m", "tether_diameter_m"]).agg(
+        pl.col("__e").sort_by(v, descending=True).first().alias("e"),
+        (v - pl.col("__e").fill_null(0.0)).max().alias("lo"),
+        (v + pl.col("__e").fill_null(0.0)).max().alias("hi"),
+    )
+    li = {x: i for i, x in enumerate(lengths)}
+    di = {x: i for i, x in enumerate(diameters)}
+    for row in agg.iter_rows(named=True):
+        ij = (di[row["tether_diameter_m"]], li[row["tether_length_m"]])
+        for arr, key in ((e_at_max, "e"), (lo, "lo"), (hi, "hi")):
+            if row[key] is not None:
+                arr[ij] = row[key]
+    return e_at_max, lo, hi
+
+
 def draw_strain_heatmap(
     ok: pl.DataFrame, path: Path, units: dict, limit: float, by_periapse: bool,
     column: str = qn.PASS_PEAK, masked: int = 0,
@@ -581,7 +648,13 @@ def draw_strain_heatmap(
     """Max of the strain ``column`` (the survival peak, or the in-pass peak) on the
     (length, diameter) grid; cells are the grid points (equal-width, labelled with
     their values), red contour = strain limit.  ``ok`` holds the ok runs with
-    incomplete windows already masked (``ok_values``); ``masked`` of them were."""
+    incomplete windows already masked (``ok_values``); ``masked`` of them were.
+
+    With ``{column}_error_est``: each cell's text adds ± the estimate of its max run, a
+    cell some run of which fails (value − err ≥ limit) is outlined red, one that only
+    straddles the limit (value + err ≥ limit) orange dotted: undecided.  Without it the
+    estimate is 0 and only the red outline remains."""
+    err_col = qn.error_column(column) if _has_values(ok, qn.error_column(column)) else None
     data = ok.filter(
         pl.col(column).is_not_null()
         & pl.col(column).is_not_nan()
@@ -615,6 +688,7 @@ def draw_strain_heatmap(
     if not panels:
         panels = [("all runs", data)]
     grids = [(title, *_grid(part, column)) for title, part in panels]
+    errors = [_grid_error(part, column, err_col) for _, part in panels]
     finite = np.concatenate([g[3][np.isfinite(g[3])] for g in grids] + [np.array([limit])])
     vmin, vmax = float(finite.min()), float(finite.max())
     ncols = min(3, len(grids))
@@ -623,7 +697,7 @@ def draw_strain_heatmap(
         nrows, ncols, figsize=(4.6 * ncols + 1.0, 3.9 * nrows), squeeze=False, layout="constrained"
     )
     mesh = None
-    for ax, (title, lengths, diameters, z) in zip(axes.flat, grids):
+    for ax, (title, lengths, diameters, z), (ez, zlo, zhi) in zip(axes.flat, grids, errors):
         zm = np.ma.masked_invalid(z)
         mesh = ax.pcolormesh(
             np.arange(len(lengths) + 1) - 0.5, np.arange(len(diameters) + 1) - 0.5, zm,
@@ -637,15 +711,23 @@ def draw_strain_heatmap(
                     levels=[limit], colors="red", linewidths=2,
                 )
         for (i, j), v in np.ndenumerate(z):
-            if np.isfinite(v) and v > limit:  # outline cells over the limit (coarse grids)
+            if not np.isfinite(v):
+                continue
+            if zlo[i, j] >= limit:  # some run of the cell fails (coarse grids)
                 ax.add_patch(
                     plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, edgecolor="red",
                                   linewidth=1.5, linestyle="--")
                 )
+            elif zhi[i, j] >= limit:  # an error bar straddles the limit: undecided
+                ax.add_patch(
+                    plt.Rectangle((j - 0.45, i - 0.45), 0.9, 0.9, fill=False, edgecolor="orange",
+                                  linewidth=1.8, linestyle=":")
+                )
         if z.size <= 100:
             for (i, j), v in np.ndenumerate(z):
                 if np.isfinite(v):
-                    ax.text(j, i, f"{v:.3g}", ha="center", va="center", fontsize=8,
+                    text = f"{v:.3g}" + (f"\n±{ez[i, j]:.1g}" if np.isfinite(ez[i, j]) else "")
+                    ax.text(j, i, text, ha="center", va="center", fontsize=7 if "\n" in text else 8,
                             color="white" if v < (vmin + vmax) / 2 else "black")
                 else:
                     ax.text(j, i, "no value", ha="center", va="center", fontsize=7, color="grey")
@@ -668,12 +750,16 @@ def draw_strain_heatmap(
         cbar = fig.colorbar(mesh, ax=axes.ravel().tolist(), shrink=0.9)
         cbar.set_label(f"max {pretty_name(column)} [-]")
         cbar.ax.axhline(limit, color="red", linewidth=2)
-    note = " (no window columns: in-pass peak)" if column == qn.PASS_PEAK else ""
+    no_windows = column == qn.PASS_PEAK and not qn.snap_windows(ok.columns)
+    note = " (no window columns: in-pass peak)" if no_windows else ""
     if masked:
         note += f", {masked} run(s) with an incomplete window masked"
+    legend = f"red: strain limit {limit:g}"
+    if err_col:
+        legend += ";\ncell text: max ± its error estimate; orange dotted: undecided (error bar straddles the limit)"
     fig.suptitle(
         f"{pretty_name(column)[0].upper()}{pretty_name(column)[1:]}{note}\n"
-        f"over tether length × diameter (red: strain limit {limit:g})"
+        f"over tether length × diameter ({legend})"
     )
     save(fig, path)
 
