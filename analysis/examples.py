@@ -1,79 +1,192 @@
 """Query examples shown in the README, in polars and in pandas.
 
-"Lightest design whose peak strain stays under ``limit`` at every periapse":
-group the runs by the design columns (``tether_length_m``,
-``tether_diameter_m``, ``segments``), keep designs whose largest
-``peak_strain`` over all runs (all periapse altitudes and whatever else
-varied) is below ``limit`` and whose runs all have ``status == "ok"``, sort by
-``tether_mass_kg`` and take the first.
+"Lightest design whose survival peak strain stays under ``limit`` at every periapse, at
+every numerical setting":
 
-Both functions return a dict ``{tether_length_m, tether_diameter_m, segments,
-tether_mass_kg, max_peak_strain, runs}`` (design columns missing from the
-campaign are left out), or ``None`` when no design qualifies.
+1. the strain judged is the survival peak (``quantities.survival_peak_column``: the
+   longest snap-load window ``peak_strain_exit_{W}s``, else ``peak_strain_pass``; never
+   the whole-run ``peak_strain``, which is chaotic after the pass), with its error
+   estimate ``{peak}_error_est`` when the table has one;
+2. each run gets a verdict from ``quantities.classify_runs``: pass when
+   ``peak + err < limit``, fail when ``peak − err >= limit``, undecided in between (the
+   error bar straddles the limit), ``run_failed`` when its status is not ``ok``;
+3. a design is a set of physical parameter values: ``quantities.design_keys`` (periapse,
+   length, diameter, masses, …, the varied non-numerical columns, ``sample``) minus the
+   columns of ``every`` (default the periapse altitude: the tether must survive every
+   periapse of the campaign).  The numerical settings (``segments``, ``rho_b``, ``mode``,
+   the step) are never part of it: its runs at different settings are the same design;
+4. ``quantities.design_verdict`` over all of a design's runs: it passes only if every run
+   (every numerical setting, every value of ``every``) passes; an undecided run makes it
+   undecided, so it is never recommended;
+5. the passing designs sorted by ``tether_mass_kg``, the first is the answer.
+
+Both functions return a dict with the design columns, ``tether_mass_kg``,
+``peak_column`` (the survival peak used), ``max_peak_strain`` and ``max_error_est``
+(largest over the design's runs; the error estimate is 0.0 when the table has none),
+``discretisation_spread`` (largest max − min of the peak over the numerical settings at
+one value of ``every``: the discretisation uncertainty, 0.0 when one setting was run),
+``numerical_settings`` (``{setting: [values it passed at]}`` for the settings the
+campaign varied: what the design was checked at, not part of the answer) and ``runs``;
+or ``None`` when no design passes.
 """
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
-DESIGN_COLUMNS = ("tether_length_m", "tether_diameter_m", "segments")
+import numpy as np
+
+from . import quantities as qn
+
+DEFAULT_EVERY = ("periapse_altitude_m",)
 
 
-def _design_columns(columns) -> list[str]:
-    cols = [c for c in DESIGN_COLUMNS if c in columns]
-    if not cols:
-        raise KeyError(f"runs have none of the design columns {DESIGN_COLUMNS}")
-    for needed in ("peak_strain", "tether_mass_kg", "status"):
-        if needed not in columns:
-            raise KeyError(f"runs have no {needed} column")
-    return cols
+def _varied(directory) -> list[str] | None:
+    path = Path(directory) / "campaign.json"
+    if not path.is_file():
+        return None
+    listed = json.loads(path.read_text()).get("varied")
+    if listed is None:
+        return None
+    return list(listed.keys()) if isinstance(listed, dict) else list(listed)
 
 
-def lightest_design_polars(directory, limit: float = 0.02) -> dict | None:
+def _plan(columns, varied, every) -> tuple[str, list[str], list[str], list[str]]:
+    """(peak column, design columns, ``every`` columns present, varied numerical settings)."""
+    cols = list(columns)
+    peak = qn.survival_peak_column(cols)
+    if peak is None:
+        raise KeyError("runs have no survival peak (peak_strain_exit_<W>s or peak_strain_pass)")
+    if "tether_mass_kg" not in cols:
+        raise KeyError("runs have no tether_mass_kg column")
+
+    class _Cols:  # design_keys only looks at .columns
+        columns = cols
+
+    over = [c for c in every if c in cols]
+    design = [c for c in qn.design_keys(_Cols, varied) if c not in over]
+    if not design:
+        raise KeyError("runs have no physical design columns")
+    settings = [c for c in qn.NUMERICAL_SETTINGS if c in cols]
+    return peak, design, over, settings
+
+
+def _verdicts(value, err, ok, incomplete, limit) -> np.ndarray:
+    return qn.classify_runs(value, limit, err=err, ok=ok, incomplete=incomplete).astype(str)
+
+
+def _plain(v):
+    return v.item() if hasattr(v, "item") else v
+
+
+def lightest_design_polars(directory, limit: float = 0.02, every=DEFAULT_EVERY) -> dict | None:
     import polars as pl
 
     from .io import read_runs
 
-    runs = read_runs(directory)
-    design = _design_columns(runs.columns)
-    best = (
+    runs = qn.nan_to_null(read_runs(directory))
+    peak, design, over, settings = _plan(runs.columns, _varied(directory), every)
+    err_col = qn.error_column(peak)
+    w = qn.window_of(peak)
+    flag = qn.window_complete(w) if w is not None else None
+    n = runs.height
+    value = runs.get_column(peak).cast(pl.Float64).fill_null(np.nan).to_numpy()
+    err = (runs.get_column(err_col).cast(pl.Float64).fill_null(0.0).to_numpy()
+           if err_col in runs.columns else np.zeros(n))
+    ok = ((runs.get_column("status").cast(pl.Utf8) == "ok").fill_null(False).to_numpy()
+          if "status" in runs.columns else np.ones(n, bool))
+    incomplete = (runs.get_column(flag).cast(pl.Boolean).eq(False).fill_null(False).to_numpy()
+                  if flag in runs.columns else np.zeros(n, bool))
+    runs = runs.with_columns(
+        pl.Series("_verdict", _verdicts(value, err, ok, incomplete, limit)),
+        pl.Series("_peak", value).fill_nan(None),
+        pl.Series("_err", np.abs(err)),
+    )
+    varied_settings = [s for s in settings if runs.get_column(s).drop_nulls().n_unique() > 1]
+    # discretisation spread: max - min over the numerical settings at one value of `every`
+    spread = (
+        runs.group_by([*design, *over])
+        .agg((pl.col("_peak").max() - pl.col("_peak").min()).alias("_s"))
+        .group_by(design)
+        .agg(pl.col("_s").max().fill_null(0.0).alias("discretisation_spread"))
+    )
+    per_design = (
         runs.group_by(design)
         .agg(
-            pl.col("peak_strain").max().alias("max_peak_strain"),
-            (pl.col("status") == "ok").all().alias("all_ok"),
-            pl.col("tether_mass_kg").max().alias("tether_mass_kg"),
+            pl.col("_verdict"),
+            pl.col("tether_mass_kg").max(),
+            pl.col("_peak").max().alias("max_peak_strain"),
+            pl.col("_err").max().alias("max_error_est"),
+            *[pl.col(s).unique().sort().alias(f"_{s}") for s in varied_settings],
             pl.len().alias("runs"),
         )
-        .filter(pl.col("all_ok") & (pl.col("max_peak_strain") < limit))
+        .join(spread, on=design, nulls_equal=True)
+    )
+    verdicts = [qn.design_verdict(v) for v in per_design.get_column("_verdict").to_list()]
+    best = (
+        per_design.with_columns(pl.Series("_design_verdict", verdicts))
+        .filter(pl.col("_design_verdict") == "pass")
         .sort(["tether_mass_kg", *design])
         .head(1)
     )
     if best.height == 0:
         return None
     row = best.row(0, named=True)
-    return {k: row[k] for k in [*design, "tether_mass_kg", "max_peak_strain", "runs"]}
+    out = {k: row[k] for k in [*design, "tether_mass_kg"]}
+    out["peak_column"] = peak
+    for k in ("max_peak_strain", "max_error_est", "discretisation_spread"):
+        out[k] = row[k]
+    out["numerical_settings"] = {s: list(row[f"_{s}"]) for s in varied_settings}
+    out["runs"] = row["runs"]
+    return out
 
 
-def lightest_design_pandas(directory, limit: float = 0.02) -> dict | None:
+def lightest_design_pandas(directory, limit: float = 0.02, every=DEFAULT_EVERY) -> dict | None:
     import pandas as pd
 
     files = sorted((Path(directory) / "runs").glob("*.parquet"))
     runs = pd.concat([pd.read_parquet(f) for f in files], ignore_index=True)
-    design = _design_columns(runs.columns)
-    runs["ok"] = runs["status"].astype(str) == "ok"
-    per_design = runs.groupby(design, as_index=False, dropna=False).agg(
-        max_peak_strain=("peak_strain", "max"),
-        all_ok=("ok", "all"),
-        tether_mass_kg=("tether_mass_kg", "max"),
-        runs=("status", "size"),
+    peak, design, over, settings = _plan(runs.columns, _varied(directory), every)
+    err_col = qn.error_column(peak)
+    w = qn.window_of(peak)
+    flag = qn.window_complete(w) if w is not None else None
+    n = len(runs)
+    value = pd.to_numeric(runs[peak], errors="coerce").to_numpy(dtype=float, na_value=np.nan)
+    err = (pd.to_numeric(runs[err_col], errors="coerce").fillna(0.0).to_numpy(dtype=float)
+           if err_col in runs.columns else np.zeros(n))
+    ok = (runs["status"].astype(str) == "ok").to_numpy() if "status" in runs.columns else np.ones(n, bool)
+    incomplete = ((runs[flag] == False).fillna(False).to_numpy(dtype=bool)  # noqa: E712
+                  if flag in runs.columns else np.zeros(n, bool))
+    runs["_verdict"] = _verdicts(value, err, ok, incomplete, limit)
+    runs["_peak"] = value
+    runs["_err"] = np.abs(err)
+    varied_settings = [s for s in settings if runs[s].dropna().nunique() > 1]
+    spread = (
+        runs.groupby([*design, *over], dropna=False)["_peak"].agg(lambda s: s.max() - s.min())
+        .groupby(level=list(range(len(design))), dropna=False).max().fillna(0.0)
+        .rename("discretisation_spread")
     )
-    keep = per_design[per_design["all_ok"] & (per_design["max_peak_strain"] < limit)]
+    per_design = runs.groupby(design, dropna=False).agg(
+        verdict=("_verdict", lambda v: qn.design_verdict(list(v))),
+        tether_mass_kg=("tether_mass_kg", "max"),
+        max_peak_strain=("_peak", "max"),
+        max_error_est=("_err", "max"),
+        runs=("_verdict", "size"),
+        **{f"_{s}": (s, lambda v: sorted(_plain(x) for x in v.dropna().unique())) for s in varied_settings},
+    )
+    per_design = per_design.join(spread)
+    keep = per_design[per_design["verdict"] == "pass"].reset_index()
     if keep.empty:
         return None
     row = keep.sort_values(["tether_mass_kg", *design]).iloc[0]
-    out = {k: row[k] for k in [*design, "tether_mass_kg", "max_peak_strain", "runs"]}
-    # numpy scalars -> plain Python numbers, so results compare equal to the polars ones
-    return {k: (v.item() if hasattr(v, "item") else v) for k, v in out.items()}
+    out = {k: _plain(row[k]) for k in [*design, "tether_mass_kg"]}
+    out["peak_column"] = peak
+    for k in ("max_peak_strain", "max_error_est", "discretisation_spread"):
+        out[k] = _plain(row[k])
+    out["numerical_settings"] = {s: list(row[f"_{s}"]) for s in varied_settings}
+    out["runs"] = _plain(row["runs"])
+    return out
 
 
-__all__ = ["DESIGN_COLUMNS", "lightest_design_pandas", "lightest_design_polars"]
+__all__ = ["DEFAULT_EVERY", "lightest_design_pandas", "lightest_design_polars"]

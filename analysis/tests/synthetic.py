@@ -80,7 +80,7 @@ GRID_STRAIN = {
     (50e3, 2e-3, 110e3): ("ok", 0.018),
     (50e3, 2e-3, 125e3): ("corrector_failed", None),
 }
-GRID_ANSWER_002 = {"tether_length_m": 20e3, "tether_diameter_m": 2e-3, "segments": 20}
+GRID_ANSWER_002 = {"tether_length_m": 20e3, "tether_diameter_m": 2e-3}
 
 
 def make_grid_campaign(directory: Path, with_varied: bool = True, two_parts: bool = True) -> Path:
@@ -351,7 +351,10 @@ def make_convergence(
     return directory
 
 
-_UINT_COLUMNS = ("segments", "slack_events", "slack_events_pass", "run_id", "grid_index", "sample")
+_UINT_COLUMNS = (
+    "segments", "slack_events", "slack_events_pass", "run_id", "grid_index", "sample", "refinements",
+    "assessment_runs",
+)
 
 
 def write_campaign(directory: Path, rows: list[dict], meta: dict) -> Path:
@@ -458,4 +461,76 @@ def make_window_report_campaign(directory: Path, monte_carlo: bool = False) -> P
                  "peak_strain_pass": 0.9})
     meta = {"name": "synthetic-windows", "kind": "monte_carlo" if monte_carlo else "grid",
             "strain_limit": 0.03, "varied": ["tether_length_m", "tether_diameter_m"]}
+    return write_campaign(directory, rows, meta)
+
+
+# Accuracy campaign (issue 15): designs (L, d) at 2 periapses x segments {6, 12} x rho_b
+# {0.8, 0.95}, judged on the 1000 s window peak +- its error estimate against 0.03.
+# name -> (L, d, peak at 6 segments, peak at 12 segments, error estimate); per-run
+# exceptions below.  Tether masses: S < F < R < P < Q.
+ACCURACY_DESIGNS = {
+    "S": (100e3, 1.0e-3, 0.010, 0.010, 1e-4),  # one run 0.029 +- 0.002: undecided
+    "F": (120e3, 1.0e-3, 0.025, 0.032, 1e-3),  # coarse mesh under-reads: fails at 12 segments
+    "R": (120e3, 1.2e-3, 0.010, 0.010, 1e-4),  # one run diverged: run_failed
+    "P": (100e3, 1.5e-3, 0.012, 0.014, 5e-4),  # passes everywhere: the lightest passing design
+    "Q": (150e3, 1.5e-3, 0.010, 0.011, 5e-4),  # passes everywhere, heavier
+}
+ACCURACY_PERIAPSES = (190e3, 200e3)
+ACCURACY_SEGMENTS = (6, 12)
+ACCURACY_RHO_B = (0.8, 0.95)
+ACCURACY_STRADDLE = ("S", 200e3, 12, 0.95)  # peak 0.029, error 0.002
+ACCURACY_DIVERGED = ("R", 200e3, 6, 0.8)
+ACCURACY_EXPECTED = {
+    # by hand from the table above (40 runs, 5 designs)
+    "runs": {"pass": 34, "undecided": 1, "fail": 4, "run_failed": 1, "no_value": 0},
+    # a design point is (periapse, L, d): S, R undecided / run_failed at 200 km only
+    "designs": {"pass": 6, "undecided": 1, "fail": 2, "run_failed": 1},
+    "designs_every_periapse": {"pass": 2, "undecided": 1, "fail": 1, "run_failed": 1},
+    "accuracy_met": {"true": 38, "false": 1, "missing": 1},
+    "refined": 20,  # every 12-segment row
+    "lightest": "P", "lightest_without_errors": "S",
+    "P_spread": 0.002,  # 0.014 - 0.012 at each periapse
+    "delta_apoapse_rel_error": 1e-3,
+}
+
+
+def make_accuracy_campaign(directory: Path, with_error: bool = True) -> Path:
+    """The accuracy campaign; ``with_error=False`` drops every issue-15 column."""
+    rows = []
+    for name, (length, diam, p6, p12, err) in ACCURACY_DESIGNS.items():
+        for alt, segments, rho in itertools.product(ACCURACY_PERIAPSES, ACCURACY_SEGMENTS, ACCURACY_RHO_B):
+            key = (name, alt, segments, rho)
+            peak, e = (p6 if segments == 6 else p12), err
+            if key == ACCURACY_STRADDLE:
+                peak, e = 0.029, 0.002
+            diverged = key == ACCURACY_DIVERGED
+            dv = -2e5 * (length / 1e5) * (1 + (200e3 - alt) / 1e5)
+            row = {
+                "run_id": len(rows), "grid_index": len(rows), "sample": 0,
+                "status": "diverged" if diverged else "ok",
+                "periapse_altitude_m": alt, "tether_length_m": length, "tether_diameter_m": diam,
+                "segments": segments, "rho_b": rho, "dt_s": 6.0 / segments,
+                "tether_mass_kg": tether_mass(length, diam),
+                "peak_strain": None if diverged else 0.5,
+                "peak_strain_pass": None if diverged else 0.8 * peak,
+                "peak_strain_exit_1000s": None if diverged else peak,
+                "exit_1000s_complete": None if diverged else True,
+                "delta_apoapse_m": None if diverged else dv,
+                "min_probe_altitude_m": None if diverged else alt - length / 2,
+                "slack_events_pass": None if diverged else 2,
+            }
+            if with_error:
+                row.update({
+                    "peak_strain_exit_1000s_error_est": None if diverged else e,
+                    "peak_strain_exit_1000s_spread": None if diverged else 4 * e,
+                    "peak_strain_pass_error_est": None if diverged else 0.8 * e,
+                    "delta_apoapse_m_error_est": None if diverged else 1e-3 * abs(dv),
+                    "delta_apoapse_m_spread": None if diverged else 2e-3 * abs(dv),
+                    "accuracy_met": None if diverged else key != ACCURACY_STRADDLE,
+                    "refinements": None if diverged else (4 if key == ACCURACY_STRADDLE else int(segments == 12)),
+                    "assessment_runs": None if diverged else 2,
+                })
+            rows.append(row)
+    meta = {"name": "synthetic-accuracy", "kind": "grid", "strain_limit": 0.03,
+            "varied": ["periapse_altitude_m", "tether_length_m", "tether_diameter_m", "segments", "rho_b"]}
     return write_campaign(directory, rows, meta)
