@@ -293,6 +293,153 @@ def exceedance_table(runs: pl.DataFrame, meta: dict, confidence: float = 0.95) -
     return pl.DataFrame(rows, schema=schema)
 
 
+# --------------------------------------------------------------------------- verdicts
+
+#: Key outputs of issue 15 whose ``{q}_error_est`` / ``{q}_spread`` the report summarises
+#: (the window peaks are added from the table's columns).
+KEY_OUTPUTS: tuple[str, ...] = (
+    "delta_apoapse_m", "peak_strain_pass", "peak_strain", "min_probe_altitude_m",
+    "slack_events_pass", "slack_events",
+)
+
+
+def key_outputs(columns) -> list[str]:
+    cols = list(columns)
+    windows = [qn.window_peak(w) for w in qn.snap_windows(cols)]
+    out = ["delta_apoapse_m", qn.PASS_PEAK, *windows, *KEY_OUTPUTS[2:]]
+    return [q for q in out if q in cols]
+
+
+def run_verdicts(runs: pl.DataFrame, meta: dict) -> pl.DataFrame:
+    """All runs with ``verdict`` (``quantities.classify_runs`` of the survival peak ± its
+    ``{peak}_error_est`` against the strain limit; an incomplete window is a lower bound),
+    or ``no_value`` for every run when the table has no survival peak."""
+    runs = qn.nan_to_null(runs)
+    n = runs.height
+    column = qn.survival_peak_column(runs.columns)
+    if column is None:
+        return runs.with_columns(pl.lit("no_value").alias("verdict"))
+    value = runs.get_column(column).cast(pl.Float64).fill_null(np.nan).to_numpy()
+    err_col = qn.error_column(column)
+    err = (runs.get_column(err_col).cast(pl.Float64).fill_null(0.0).to_numpy()
+           if err_col in runs.columns else None)
+    ok = ((runs.get_column("status").cast(pl.Utf8) == "ok").fill_null(False).to_numpy()
+          if "status" in runs.columns else np.ones(n, bool))
+    w = qn.window_of(column)
+    flag = qn.window_complete(w) if w is not None else None
+    incomplete = (runs.get_column(flag).cast(pl.Boolean).eq(False).fill_null(False).to_numpy()
+                  if flag in runs.columns else None)
+    verdict = qn.classify_runs(value, strain_limit(meta), err=err, ok=ok, incomplete=incomplete)
+    return runs.with_columns(pl.Series("verdict", verdict.astype(str), dtype=pl.Utf8))
+
+
+def design_table(runs: pl.DataFrame, meta: dict, every: tuple[str, ...] = ()) -> pl.DataFrame:
+    """One row per physical design (``quantities.design_keys`` minus ``every``; never the
+    numerical settings): ``verdict`` (``quantities.design_verdict`` over all its runs:
+    every numerical setting and every value of ``every``), ``tether_mass_kg``, the
+    survival peak's largest value ``max_peak`` and estimate ``max_error_est``, its
+    ``discretisation_spread`` (largest max − min over the numerical settings at one value
+    of ``every``, ok runs), ``settings`` (its runs) and the values of each varied
+    numerical setting (``<setting>_values``).  Sorted by tether mass."""
+    judged = run_verdicts(runs, meta)
+    varied = varied_parameters(runs, meta)
+    over = [c for c in every if c in judged.columns]
+    keys = [c for c in qn.design_keys(judged, varied) if c not in over]
+    if not keys:
+        return pl.DataFrame()
+    column = qn.survival_peak_column(judged.columns)
+    ok = pl.col("status").cast(pl.Utf8) == "ok" if "status" in judged.columns else pl.lit(True)
+    if column is not None:
+        peak = pl.when(ok).then(pl.col(column).cast(pl.Float64))
+        err_col = qn.error_column(column)
+        err = (pl.when(ok).then(pl.col(err_col).cast(pl.Float64).abs())
+               if err_col in judged.columns else pl.lit(None, pl.Float64))
+    else:
+        peak = err = pl.lit(None, pl.Float64)
+    judged = judged.with_columns(peak.alias("__peak"), err.alias("__err"))
+    spread = (
+        judged.group_by([*keys, *over])
+        .agg((pl.col("__peak").max() - pl.col("__peak").min()).alias("__s"))
+        .group_by(keys)
+        .agg(pl.col("__s").max().alias("discretisation_spread"))
+    )
+    settings = qn.varied_settings(judged)
+    mass = pl.col("tether_mass_kg").cast(pl.Float64).max() if "tether_mass_kg" in judged.columns else pl.lit(None, pl.Float64)
+    designs = (
+        judged.group_by(keys, maintain_order=True)
+        .agg(
+            pl.col("verdict"),
+            mass.alias("tether_mass_kg"),
+            pl.col("__peak").max().alias("max_peak"),
+            pl.col("__err").max().alias("max_error_est"),
+            pl.len().cast(pl.Int64).alias("settings"),
+            *[pl.col(c).unique().sort().alias(f"{c}_values") for c in settings],
+        )
+        .join(spread, on=keys, how="left", nulls_equal=True)
+    )
+    verdicts = [qn.design_verdict(v) for v in designs.get_column("verdict").to_list()]
+    return designs.with_columns(pl.Series("verdict", verdicts, dtype=pl.Utf8)).sort(
+        ["tether_mass_kg", *keys], nulls_last=True
+    )
+
+
+def verdict_counts(values) -> dict[str, int]:
+    """``{verdict: count}`` for every verdict name that occurs or is standard."""
+    vs = list(values)
+    names = list(dict.fromkeys([*qn.RUN_VERDICTS, *vs]))
+    return {v: vs.count(v) for v in names}
+
+
+def accuracy_summary(runs: pl.DataFrame, meta: dict) -> dict:
+    """Issue 15's bookkeeping: ``accuracy_met`` counts (true / false / missing, all rows),
+    rows with ``refinements`` > 0, and per key output over the ok runs the median
+    relative error estimate (estimate / |q|), the median relative chaotic spread and the
+    median relative discretisation spread (max − min over the numerical settings within
+    one physical design, over its median |q|).  Keys with no column are None."""
+    runs = qn.nan_to_null(runs)
+    out: dict = {"rows": runs.height, "accuracy_met": None, "refinements": None, "outputs": []}
+    if "accuracy_met" in runs.columns:
+        met = runs.get_column("accuracy_met").cast(pl.Boolean)
+        out["accuracy_met"] = {
+            "true": int(met.eq(True).sum() or 0), "false": int(met.eq(False).sum() or 0),
+            "missing": int(met.null_count()),
+        }
+    if "refinements" in runs.columns:
+        ref = runs.get_column("refinements").cast(pl.Float64)
+        out["refinements"] = {
+            "refined": int((ref > 0).sum() or 0), "none": int((ref == 0).sum() or 0),
+            "missing": int(ref.null_count()), "max": None if ref.drop_nulls().len() == 0 else int(ref.max()),
+        }
+    ok = ok_values(runs)
+    keys = qn.design_keys(ok, varied_parameters(runs, meta))
+    settings = qn.varied_settings(ok)
+    for q in key_outputs(ok.columns):
+        ecol, scol = qn.error_column(q), qn.spread_column(q)
+        if ecol not in ok.columns and scol not in ok.columns:
+            continue
+        row = {"quantity": q, "estimates": 0, "rel_error": None, "rel_spread": None, "rel_discretisation": None}
+        absq = pl.col(q).cast(pl.Float64).abs()
+        if ecol in ok.columns:
+            rel = ok.select((pl.col(ecol).cast(pl.Float64).abs() / absq).alias("r")).get_column("r")
+            rel = rel.filter(rel.is_finite())
+            row["estimates"] = int(rel.len())
+            row["rel_error"] = float(rel.median()) if rel.len() else None
+        if scol in ok.columns:
+            rel = ok.select((pl.col(scol).cast(pl.Float64).abs() / absq).alias("r")).get_column("r")
+            rel = rel.filter(rel.is_finite())
+            row["rel_spread"] = float(rel.median()) if rel.len() else None
+        if not settings:
+            row["rel_discretisation"] = "not varied"
+        elif keys:
+            disc = ok.group_by(keys).agg(
+                ((pl.col(q).cast(pl.Float64).max() - pl.col(q).cast(pl.Float64).min()) / absq.median()).alias("r")
+            ).get_column("r")
+            disc = disc.filter(disc.is_finite())
+            row["rel_discretisation"] = float(disc.median()) if disc.len() else None
+        out["outputs"].append(row)
+    return out
+
+
 # --------------------------------------------------------------------------- plan
 
 
@@ -820,8 +967,130 @@ def _md_table(header: list[str], rows: list[list[str]]) -> str:
     return "\n".join(lines)
 
 
+def _pct(x) -> str:
+    return "n/a" if x is None or not math.isfinite(x) else f"{100 * x:.3g} %"
+
+
+def _design_text(row: dict, keys: list[str], units: dict) -> str:
+    return ", ".join(f"{pretty_name(k)} {format_value(k, row[k], units)}" for k in keys if k != qn.SAMPLE_COLUMN)
+
+
+def _lightest_lines(designs: pl.DataFrame, keys: list[str], column: str, units: dict, what: str) -> list[str]:
+    passing = designs.filter(pl.col("verdict") == "pass")
+    if passing.height == 0:
+        return [f"- {what}: none passes."]
+    row = passing.row(0, named=True)
+    lighter = designs.filter(
+        (pl.col("verdict") == "undecided") & (pl.col("tether_mass_kg") < row["tether_mass_kg"])
+    ).height
+    text = f"- {what}: **{_design_text(row, keys, units)}**"
+    if row["tether_mass_kg"] is not None:
+        text += f", tether mass {format_value('tether_mass_kg', row['tether_mass_kg'], units)}"
+    if row["max_peak"] is not None:
+        text += f"; largest `{column}` {row['max_peak']:.4g}"
+        if row["max_error_est"] is not None:
+            text += f", largest error estimate {row['max_error_est']:.2g}"
+        if row["discretisation_spread"] is not None and any(c.endswith("_values") for c in designs.columns):
+            text += f", discretisation spread (max − min over the settings) {row['discretisation_spread']:.2g}"
+    checked = [f"`{c[:-7]}` ∈ {{{', '.join(f'{v:g}' for v in row[c])}}}" for c in designs.columns if c.endswith("_values")]
+    text += f"; passes at all {row['settings']} of its runs"
+    if checked:
+        text += " (" + ", ".join(checked) + ": numerical settings, not part of the design)"
+    lines = [text + "."]
+    if lighter:
+        lines.append(f"  {lighter} lighter design(s) are undecided: their error bars straddle the limit "
+                     "at some setting; a finer step or mesh would decide them.")
+    return lines
+
+
+def verdict_section(runs: pl.DataFrame, meta: dict, units: dict) -> list[str]:
+    """``index.md``: runs and designs by pass / undecided / fail and the lightest passing design."""
+    column = qn.survival_peak_column(runs.columns)
+    limit = strain_limit(meta)
+    lines = ["## Survival verdicts", ""]
+    if column is None:
+        return lines + ["No survival peak in this table: no verdicts."]
+    err_col = qn.error_column(column)
+    has_err = err_col in runs.columns
+    judged = run_verdicts(runs, meta)
+    designs = design_table(runs, meta)
+    keys = [c for c in qn.design_keys(judged, varied_parameters(runs, meta))]
+    settings = qn.varied_settings(judged)
+    lines.append(
+        f"Each run is judged on `{column}` against the strain limit {limit:g}"
+        + (f" with its error estimate `{err_col}`" if has_err else " (no error estimate in this table: err = 0)")
+        + ": pass when peak + err < limit, fail when peak − err ≥ limit, **undecided** in between "
+        "(the error bar straddles the limit, or the window is incomplete and its lower bound is "
+        "below the limit); `run_failed`: status not ok. A design is the set of physical parameters "
+        f"({', '.join(f'`{k}`' for k in keys) or 'none'}), never the numerical settings"
+        + (f" ({', '.join(f'`{c}`' for c in settings)} vary here: discretisation uncertainty)" if settings else "")
+        + "; it passes only if every one of its runs passes, fails if any fails, else it is undecided "
+        "(or `run_failed`)."
+    )
+    lines.append("")
+    by_run = verdict_counts(judged.get_column("verdict").to_list())
+    by_design = verdict_counts(designs.get_column("verdict").to_list()) if designs.height else {}
+    names = [v for v in by_run if by_run[v] or by_design.get(v)]
+    lines.append(_md_table(
+        ["verdict", "runs", "designs"],
+        [[v, str(by_run.get(v, 0)), str(by_design.get(v, 0)) if v in qn.DESIGN_VERDICTS else "–"] for v in names]
+        + [["total", str(judged.height), str(designs.height)]],
+    ))
+    lines.append("")
+    if designs.height and _has_values(runs, "tether_mass_kg"):
+        lines += _lightest_lines(designs, keys, column, units, "Lightest passing design")
+        if "periapse_altitude_m" in keys and judged.get_column("periapse_altitude_m").n_unique() > 1:
+            every = design_table(runs, meta, every=("periapse_altitude_m",))
+            lines += _lightest_lines(
+                every, [k for k in keys if k != "periapse_altitude_m"], column, units,
+                "Lightest tether passing at every periapse",
+            )
+    return lines
+
+
+def accuracy_section(runs: pl.DataFrame, meta: dict) -> list[str]:
+    """``index.md``: accuracy targets met, refinements, median relative error estimates."""
+    acc = accuracy_summary(runs, meta)
+    lines = ["## Accuracy of the rows", ""]
+    if acc["accuracy_met"] is None and acc["refinements"] is None and not acc["outputs"]:
+        return lines + ["No error estimates in this table (`integrator.error_estimate` and "
+                        "`integrator.accuracy` off)."]
+    if acc["accuracy_met"] is not None:
+        m = acc["accuracy_met"]
+        lines.append(f"- accuracy target met (`accuracy_met`): {m['true']} of {acc['rows']} rows "
+                     f"(not met: {m['false']}, no value: {m['missing']})")
+    if acc["refinements"] is not None:
+        r = acc["refinements"]
+        lines.append(f"- needed refinements (`refinements` > 0): {r['refined']} of {acc['rows']} rows "
+                     f"(none: {r['none']}, no value: {r['missing']}, most step halvings: {r['max']})")
+    if acc["outputs"]:
+        lines += [
+            "",
+            "Medians over the ok runs of the per-run ratios: error estimate / |q| (`q_error_est`, "
+            "Richardson), chaotic spread / |q| (`q_spread`, periapse replicas) and, per physical "
+            "design, (max − min over its numerical settings) / median |q| (discretisation). Where "
+            "the spread is much larger than the estimate the quantity is chaotic, not inaccurate.",
+            "",
+        ]
+        rows = []
+        for o in acc["outputs"]:
+            note = ""
+            if o["rel_spread"] is not None and o["rel_error"] is not None and o["rel_spread"] > 10 * o["rel_error"]:
+                note = "chaotic (spread ≫ estimate)"
+            rows.append([f"`{o['quantity']}`", str(o["estimates"]), _pct(o["rel_error"]),
+                         _pct(o["rel_spread"]),
+                         o["rel_discretisation"] if isinstance(o["rel_discretisation"], str)
+                         else _pct(o["rel_discretisation"]), note])
+        lines.append(_md_table(
+            ["quantity", "rows with a value and an estimate", "median error est. / abs(q)", "median spread / abs(q)",
+             "median discretisation spread / abs(q)", "note"], rows,
+        ))
+    return lines
+
+
 def write_index(
-    out: Path, directory: Path, runs: pl.DataFrame, meta: dict, written: list[PlotSpec]
+    out: Path, directory: Path, runs: pl.DataFrame, meta: dict, written: list[PlotSpec],
+    units: dict | None = None,
 ) -> Path:
     counts = status_counts(runs)
     table = exceedance_table(runs, meta)
@@ -867,6 +1136,7 @@ def write_index(
         )
     else:
         parts.append("No exceedance columns in this campaign.")
+    parts += ["", *verdict_section(runs, meta, units or {}), "", *accuracy_section(runs, meta)]
     parts += ["", "## Figures", ""]
     parts += [f"- [{s.filename}]({s.filename}): {s.caption}" for s in written]
     parts.append("")
@@ -899,7 +1169,7 @@ def make_report(directory, out=None, quiet: bool = True) -> list[Path]:
         paths.append(path)
         if not quiet:
             print(path)
-    index = write_index(out, directory, runs, meta, written)
+    index = write_index(out, directory, runs, meta, written, units)
     if not quiet:
         print(index)
     return paths
