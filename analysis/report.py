@@ -492,6 +492,18 @@ def series_label(col: str, units: dict) -> str:
     return axis_label(col, units).split(" [")[0].split(" (")[0]
 
 
+def _error_note(ok: pl.DataFrame, cols: list[str]) -> str:
+    """Caption clause naming the error-estimate and spread columns a figure draws."""
+    err = [qn.error_column(c) for c in cols if _has_values(ok, qn.error_column(c))]
+    spread = [qn.spread_column(c) for c in cols if _has_values(ok, qn.spread_column(c))]
+    out = ""
+    if err:
+        out += f"; black bars: error estimate ({', '.join(f'`{c}`' for c in err)}; median over the runs at an x)"
+    if spread:
+        out += f"; hatched: ± ½ spread over periapse replicas ({', '.join(f'`{c}`' for c in spread)})"
+    return out
+
+
 def plan_report(runs: pl.DataFrame, meta: dict, units: dict | None = None) -> list[PlotSpec]:
     """Which figures a campaign gets, in order; ``make_report`` draws them.
 
@@ -515,12 +527,17 @@ def plan_report(runs: pl.DataFrame, meta: dict, units: dict | None = None) -> li
         if not _has_values(ok, param):
             continue
         sname = _safe_name(param)
+        numerics = (
+            f" `{param}` is a numerical setting: the change along it is discretisation "
+            "uncertainty, not a design trend." if param in qn.NON_DESIGN else ""
+        )
         if strain_cols:
             specs.append(
                 PlotSpec(
                     f"peak_strain_vs_{sname}.png",
                     f"Peak strain ({', '.join(_column_note(c) for c in strain_cols)}) against "
-                    f"{axis_label(param, units)}, ok runs, strain limit {limit:g} dashed.",
+                    f"{axis_label(param, units)}, ok runs, strain limit {limit:g} dashed"
+                    + _error_note(ok, strain_cols) + "." + numerics,
                     lambda p, param=param, cols=strain_cols: draw_against(
                         ok, param, cols, p, units, hline=limit, title="peak strain"
                     ),
@@ -530,7 +547,8 @@ def plan_report(runs: pl.DataFrame, meta: dict, units: dict | None = None) -> li
             specs.append(
                 PlotSpec(
                     f"delta_apoapse_vs_{sname}.png",
-                    f"Δ apoapse [km] against {axis_label(param, units)}, ok runs.",
+                    f"Δ apoapse [km] against {axis_label(param, units)}, ok runs"
+                    + _error_note(ok, ["delta_apoapse_m"]) + "." + numerics,
                     lambda p, param=param: draw_against(
                         ok, param, ["delta_apoapse_m"], p, units, title="apoapse change"
                     ),
@@ -541,7 +559,8 @@ def plan_report(runs: pl.DataFrame, meta: dict, units: dict | None = None) -> li
             specs.append(
                 PlotSpec(
                     f"slack_events_vs_{sname}.png",
-                    f"Slack events ({', '.join(slack_cols)}) against {axis_label(param, units)}, ok runs.",
+                    f"Slack events ({', '.join(slack_cols)}) against {axis_label(param, units)}, ok runs"
+                    + _error_note(ok, slack_cols) + "." + numerics,
                     lambda p, param=param, cols=slack_cols: draw_against(
                         ok, param, cols, p, units, title="slack events"
                     ),
@@ -1014,7 +1033,9 @@ def verdict_section(runs: pl.DataFrame, meta: dict, units: dict) -> list[str]:
     has_err = err_col in runs.columns
     judged = run_verdicts(runs, meta)
     designs = design_table(runs, meta)
-    keys = [c for c in qn.design_keys(judged, varied_parameters(runs, meta))]
+    all_keys = qn.design_keys(judged, varied_parameters(runs, meta))
+    # the design text names what varies; constant parameters are the same for every design
+    keys = [c for c in all_keys if judged.get_column(c).drop_nulls().n_unique() > 1] or all_keys
     settings = qn.varied_settings(judged)
     lines.append(
         f"Each run is judged on `{column}` against the strain limit {limit:g}"
@@ -1022,7 +1043,7 @@ def verdict_section(runs: pl.DataFrame, meta: dict, units: dict) -> list[str]:
         + ": pass when peak + err < limit, fail when peak − err ≥ limit, **undecided** in between "
         "(the error bar straddles the limit, or the window is incomplete and its lower bound is "
         "below the limit); `run_failed`: status not ok. A design is the set of physical parameters "
-        f"({', '.join(f'`{k}`' for k in keys) or 'none'}), never the numerical settings"
+        f"({', '.join(f'`{k}`' for k in all_keys) or 'none'}), never the numerical settings"
         + (f" ({', '.join(f'`{c}`' for c in settings)} vary here: discretisation uncertainty)" if settings else "")
         + "; it passes only if every one of its runs passes, fails if any fails, else it is undecided "
         "(or `run_failed`)."
@@ -1065,7 +1086,7 @@ def accuracy_section(runs: pl.DataFrame, meta: dict) -> list[str]:
                      f"(none: {r['none']}, no value: {r['missing']}, most step halvings: {r['max']})")
     if acc["outputs"]:
         lines += [
-            "",
+            *([""] if len(lines) > 2 else []),
             "Medians over the ok runs of the per-run ratios: error estimate / |q| (`q_error_est`, "
             "Richardson), chaotic spread / |q| (`q_spread`, periapse replicas) and, per physical "
             "design, (max − min over its numerical settings) / median |q| (discretisation). Where "
