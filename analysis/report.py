@@ -53,9 +53,29 @@ Figures (file names):
                                           P(strength exceeded, whole run) with 95 % Wilson
                                           intervals
 
+Error estimates (issue 15): where a plotted column ``y`` has ``{y}_error_est``, the
+strain / Δ apoapse / slack plots draw black error bars (the run's estimate; for grouped x
+the median estimate at that x on the median; the legend gives the median estimate / |y|),
+and where it has ``{y}_spread`` a hatched band of ± half the spread over the periapse
+replicas.  The heat map's cells add ± the estimate of their max run and are outlined
+orange dotted when only the error bar reaches the limit (undecided).  Figures against a
+numerical setting (``segments``, ``rho_b``, …) say that they show discretisation.
+
 ``index.md``: run counts by status, the survival column and masked count, the
-exceedance table (quantity, rule, exceeded, runs, masked, p̂, 95 % CI) and every figure
-with its caption.
+exceedance table (quantity, rule, exceeded, runs, masked, p̂, 95 % CI), the survival
+verdicts, the accuracy of the rows and every figure with its caption.
+
+- *Survival verdicts*: every run judged by ``quantities.classify_runs`` on the survival
+  peak ± ``{peak}_error_est`` (pass / undecided / fail / run_failed / no_value), every
+  physical design (``quantities.design_keys``, never segments / ρ_b / dt) by
+  ``quantities.design_verdict`` over all its numerical settings; counts of both, the
+  lightest passing design and the lightest tether passing at every periapse, with its
+  largest peak, largest estimate, discretisation spread (max − min over the settings) and
+  the settings it was checked at, and how many lighter designs are undecided;
+- *Accuracy of the rows*: rows with ``accuracy_met`` true / false / null, rows with
+  ``refinements`` > 0, and per key output (``KEY_OUTPUTS`` and the window peaks) the
+  median over ok runs of estimate / |q|, spread / |q| and, per design, (max − min over
+  its numerical settings) / median |q|; "chaotic" where spread > 10 × estimate.
 """
 
 from __future__ import annotations
