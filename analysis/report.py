@@ -520,7 +520,7 @@ def _error_note(ok: pl.DataFrame, cols: list[str]) -> str:
     if err:
         out += f"; black bars: error estimate ({', '.join(f'`{c}`' for c in err)}; median over the runs at an x)"
     if spread:
-        out += f"; hatched: ± ½ spread over periapse replicas ({', '.join(f'`{c}`' for c in spread)})"
+        out += f"; hatched band (wide faint bars for a scatter): ± ½ spread over periapse replicas ({', '.join(f'`{c}`' for c in spread)})"
     return out
 
 
@@ -684,7 +684,8 @@ def draw_against(
     reported step), black error bars: the run's estimate for one value per x, the median
     estimate over the runs at that x on the median for grouped x (scatter: one bar per
     run).  Where it has ``{y}_spread`` (max − min over the periapse replicas), a hatched
-    band of ± half the spread (the median spread for grouped x).  The legend gives the
+    band of ± half the spread (the median spread for grouped x; scatter: a wide faint bar
+    per run).  The legend gives the
     median of estimate / |y| over the runs, so that bars too small to see still say how
     small they are.  NaN / null estimates draw nothing (never a zero bar).
     """
@@ -720,6 +721,11 @@ def draw_against(
         spread_note = _relative_note(part, "__s") if has_spread else ""
         if n_distinct > GROUPED_MAX_DISTINCT:
             ax.scatter(xs, ys, s=10, alpha=0.5, color=color, label=label)
+            if has_spread:
+                ss = part.get_column("__s").fill_null(np.nan).to_numpy()
+                m = np.isfinite(ss)
+                ax.errorbar(xs[m], ys[m], yerr=ss[m] / 2.0, fmt="none", ecolor=color, alpha=0.15, elinewidth=4,
+                            label=f"{label}: ± ½ spread (periapse replicas){spread_note}")
             if has_err:
                 es = part.get_column("__e").fill_null(np.nan).to_numpy()
                 m = np.isfinite(es)

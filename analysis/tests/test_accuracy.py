@@ -167,3 +167,23 @@ def test_heatmap_marks_the_straddling_cell_undecided(acc_campaign):
     assert hi[2, 0] == pytest.approx(0.0145)  # P: passes
     e0, lo0, hi0 = report._grid_error(ok, "peak_strain_exit_1000s", None)
     assert (lo0[0, 0], hi0[0, 0]) == (pytest.approx(0.029), pytest.approx(0.029))
+
+
+@pytest.mark.parametrize("with_error", [True, False])
+def test_scatter_draws_per_run_bars_only_where_estimates_exist(tmp_path, monkeypatch, with_error):
+    import numpy as np
+
+    n = 60  # more distinct x than GROUPED_MAX_DISTINCT: a scatter
+    x = np.linspace(0.5, 1.5, n)
+    cols = {"density_scale": x, "peak_strain_pass": 0.01 + 0.01 * x}
+    if with_error:
+        cols["peak_strain_pass_error_est"] = np.where(np.arange(n) % 5 == 0, np.nan, 1e-3)
+        cols["peak_strain_pass_spread"] = np.full(n, 2e-3)
+    axes = _capture_axes(monkeypatch)
+    report.draw_against(pl.DataFrame(cols), "density_scale", ["peak_strain_pass"], tmp_path / "s.png", {}, hline=0.03)
+    assert (tmp_path / "s.png").stat().st_size > 1000
+    bars = [c for c in axes[0].containers if isinstance(c, ErrorbarContainer)]
+    assert len(bars) == (2 if with_error else 0)
+    if with_error:  # NaN estimates draw no bar (never a zero bar): 48 of 60 runs have one
+        err_bars = next(c for c in bars if "error estimate" in c.get_label())
+        assert len(err_bars.lines[2][0].get_segments()) == n - n // 5
