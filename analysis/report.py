@@ -53,9 +53,29 @@ Figures (file names):
                                           P(strength exceeded, whole run) with 95 % Wilson
                                           intervals
 
+Error estimates (issue 15): where a plotted column ``y`` has ``{y}_error_est``, the
+strain / Δ apoapse / slack plots draw black error bars (the run's estimate; for grouped x
+the median estimate at that x on the median; the legend gives the median estimate / |y|),
+and where it has ``{y}_spread`` a hatched band of ± half the spread over the periapse
+replicas.  The heat map's cells add ± the estimate of their max run and are outlined
+orange dotted when only the error bar reaches the limit (undecided).  Figures against a
+numerical setting (``segments``, ``rho_b``, …) say that they show discretisation.
+
 ``index.md``: run counts by status, the survival column and masked count, the
-exceedance table (quantity, rule, exceeded, runs, masked, p̂, 95 % CI) and every figure
-with its caption.
+exceedance table (quantity, rule, exceeded, runs, masked, p̂, 95 % CI), the survival
+verdicts, the accuracy of the rows and every figure with its caption.
+
+- *Survival verdicts*: every run judged by ``quantities.classify_runs`` on the survival
+  peak ± ``{peak}_error_est`` (pass / undecided / fail / run_failed / no_value), every
+  physical design (``quantities.design_keys``, never segments / ρ_b / dt) by
+  ``quantities.design_verdict`` over all its numerical settings; counts of both, the
+  lightest passing design and the lightest tether passing at every periapse, with its
+  largest peak, largest estimate, discretisation spread (max − min over the settings) and
+  the settings it was checked at, and how many lighter designs are undecided;
+- *Accuracy of the rows*: rows with ``accuracy_met`` true / false / null, rows with
+  ``refinements`` > 0, and per key output (``KEY_OUTPUTS`` and the window peaks) the
+  median over ok runs of estimate / |q|, spread / |q| and, per design, (max − min over
+  its numerical settings) / median |q|; "chaotic" where spread > 10 × estimate.
 """
 
 from __future__ import annotations
@@ -293,6 +313,153 @@ def exceedance_table(runs: pl.DataFrame, meta: dict, confidence: float = 0.95) -
     return pl.DataFrame(rows, schema=schema)
 
 
+# --------------------------------------------------------------------------- verdicts
+
+#: Key outputs of issue 15 whose ``{q}_error_est`` / ``{q}_spread`` the report summarises
+#: (the window peaks are added from the table's columns).
+KEY_OUTPUTS: tuple[str, ...] = (
+    "delta_apoapse_m", "peak_strain_pass", "peak_strain", "min_probe_altitude_m",
+    "slack_events_pass", "slack_events",
+)
+
+
+def key_outputs(columns) -> list[str]:
+    cols = list(columns)
+    windows = [qn.window_peak(w) for w in qn.snap_windows(cols)]
+    out = ["delta_apoapse_m", qn.PASS_PEAK, *windows, *KEY_OUTPUTS[2:]]
+    return [q for q in out if q in cols]
+
+
+def run_verdicts(runs: pl.DataFrame, meta: dict) -> pl.DataFrame:
+    """All runs with ``verdict`` (``quantities.classify_runs`` of the survival peak ± its
+    ``{peak}_error_est`` against the strain limit; an incomplete window is a lower bound),
+    or ``no_value`` for every run when the table has no survival peak."""
+    runs = qn.nan_to_null(runs)
+    n = runs.height
+    column = qn.survival_peak_column(runs.columns)
+    if column is None:
+        return runs.with_columns(pl.lit("no_value").alias("verdict"))
+    value = runs.get_column(column).cast(pl.Float64).fill_null(np.nan).to_numpy()
+    err_col = qn.error_column(column)
+    err = (runs.get_column(err_col).cast(pl.Float64).fill_null(0.0).to_numpy()
+           if err_col in runs.columns else None)
+    ok = ((runs.get_column("status").cast(pl.Utf8) == "ok").fill_null(False).to_numpy()
+          if "status" in runs.columns else np.ones(n, bool))
+    w = qn.window_of(column)
+    flag = qn.window_complete(w) if w is not None else None
+    incomplete = (runs.get_column(flag).cast(pl.Boolean).eq(False).fill_null(False).to_numpy()
+                  if flag in runs.columns else None)
+    verdict = qn.classify_runs(value, strain_limit(meta), err=err, ok=ok, incomplete=incomplete)
+    return runs.with_columns(pl.Series("verdict", verdict.astype(str), dtype=pl.Utf8))
+
+
+def design_table(runs: pl.DataFrame, meta: dict, every: tuple[str, ...] = ()) -> pl.DataFrame:
+    """One row per physical design (``quantities.design_keys`` minus ``every``; never the
+    numerical settings): ``verdict`` (``quantities.design_verdict`` over all its runs:
+    every numerical setting and every value of ``every``), ``tether_mass_kg``, the
+    survival peak's largest value ``max_peak`` and estimate ``max_error_est``, its
+    ``discretisation_spread`` (largest max − min over the numerical settings at one value
+    of ``every``, ok runs), ``settings`` (its runs) and the values of each varied
+    numerical setting (``<setting>_values``).  Sorted by tether mass."""
+    judged = run_verdicts(runs, meta)
+    varied = varied_parameters(runs, meta)
+    over = [c for c in every if c in judged.columns]
+    keys = [c for c in qn.design_keys(judged, varied) if c not in over]
+    if not keys:
+        return pl.DataFrame()
+    column = qn.survival_peak_column(judged.columns)
+    ok = pl.col("status").cast(pl.Utf8) == "ok" if "status" in judged.columns else pl.lit(True)
+    if column is not None:
+        peak = pl.when(ok).then(pl.col(column).cast(pl.Float64))
+        err_col = qn.error_column(column)
+        err = (pl.when(ok).then(pl.col(err_col).cast(pl.Float64).abs())
+               if err_col in judged.columns else pl.lit(None, pl.Float64))
+    else:
+        peak = err = pl.lit(None, pl.Float64)
+    judged = judged.with_columns(peak.alias("__peak"), err.alias("__err"))
+    spread = (
+        judged.group_by([*keys, *over])
+        .agg((pl.col("__peak").max() - pl.col("__peak").min()).alias("__s"))
+        .group_by(keys)
+        .agg(pl.col("__s").max().alias("discretisation_spread"))
+    )
+    settings = qn.varied_settings(judged)
+    mass = pl.col("tether_mass_kg").cast(pl.Float64).max() if "tether_mass_kg" in judged.columns else pl.lit(None, pl.Float64)
+    designs = (
+        judged.group_by(keys, maintain_order=True)
+        .agg(
+            pl.col("verdict"),
+            mass.alias("tether_mass_kg"),
+            pl.col("__peak").max().alias("max_peak"),
+            pl.col("__err").max().alias("max_error_est"),
+            pl.len().cast(pl.Int64).alias("settings"),
+            *[pl.col(c).unique().sort().alias(f"{c}_values") for c in settings],
+        )
+        .join(spread, on=keys, how="left", nulls_equal=True)
+    )
+    verdicts = [qn.design_verdict(v) for v in designs.get_column("verdict").to_list()]
+    return designs.with_columns(pl.Series("verdict", verdicts, dtype=pl.Utf8)).sort(
+        ["tether_mass_kg", *keys], nulls_last=True
+    )
+
+
+def verdict_counts(values) -> dict[str, int]:
+    """``{verdict: count}`` for every verdict name that occurs or is standard."""
+    vs = list(values)
+    names = list(dict.fromkeys([*qn.RUN_VERDICTS, *vs]))
+    return {v: vs.count(v) for v in names}
+
+
+def accuracy_summary(runs: pl.DataFrame, meta: dict) -> dict:
+    """Issue 15's bookkeeping: ``accuracy_met`` counts (true / false / missing, all rows),
+    rows with ``refinements`` > 0, and per key output over the ok runs the median
+    relative error estimate (estimate / |q|), the median relative chaotic spread and the
+    median relative discretisation spread (max − min over the numerical settings within
+    one physical design, over its median |q|).  Keys with no column are None."""
+    runs = qn.nan_to_null(runs)
+    out: dict = {"rows": runs.height, "accuracy_met": None, "refinements": None, "outputs": []}
+    if "accuracy_met" in runs.columns:
+        met = runs.get_column("accuracy_met").cast(pl.Boolean)
+        out["accuracy_met"] = {
+            "true": int(met.eq(True).sum() or 0), "false": int(met.eq(False).sum() or 0),
+            "missing": int(met.null_count()),
+        }
+    if "refinements" in runs.columns:
+        ref = runs.get_column("refinements").cast(pl.Float64)
+        out["refinements"] = {
+            "refined": int((ref > 0).sum() or 0), "none": int((ref == 0).sum() or 0),
+            "missing": int(ref.null_count()), "max": None if ref.drop_nulls().len() == 0 else int(ref.max()),
+        }
+    ok = ok_values(runs)
+    keys = qn.design_keys(ok, varied_parameters(runs, meta))
+    settings = qn.varied_settings(ok)
+    for q in key_outputs(ok.columns):
+        ecol, scol = qn.error_column(q), qn.spread_column(q)
+        if ecol not in ok.columns and scol not in ok.columns:
+            continue
+        row = {"quantity": q, "estimates": 0, "rel_error": None, "rel_spread": None, "rel_discretisation": None}
+        absq = pl.col(q).cast(pl.Float64).abs()
+        if ecol in ok.columns:
+            rel = ok.select((pl.col(ecol).cast(pl.Float64).abs() / absq).alias("r")).get_column("r")
+            rel = rel.filter(rel.is_finite())
+            row["estimates"] = int(rel.len())
+            row["rel_error"] = float(rel.median()) if rel.len() else None
+        if scol in ok.columns:
+            rel = ok.select((pl.col(scol).cast(pl.Float64).abs() / absq).alias("r")).get_column("r")
+            rel = rel.filter(rel.is_finite())
+            row["rel_spread"] = float(rel.median()) if rel.len() else None
+        if not settings:
+            row["rel_discretisation"] = "not varied"
+        elif keys:
+            disc = ok.group_by(keys).agg(
+                ((pl.col(q).cast(pl.Float64).max() - pl.col(q).cast(pl.Float64).min()) / absq.median()).alias("r")
+            ).get_column("r")
+            disc = disc.filter(disc.is_finite())
+            row["rel_discretisation"] = float(disc.median()) if disc.len() else None
+        out["outputs"].append(row)
+    return out
+
+
 # --------------------------------------------------------------------------- plan
 
 
@@ -345,6 +512,18 @@ def series_label(col: str, units: dict) -> str:
     return axis_label(col, units).split(" [")[0].split(" (")[0]
 
 
+def _error_note(ok: pl.DataFrame, cols: list[str]) -> str:
+    """Caption clause naming the error-estimate and spread columns a figure draws."""
+    err = [qn.error_column(c) for c in cols if _has_values(ok, qn.error_column(c))]
+    spread = [qn.spread_column(c) for c in cols if _has_values(ok, qn.spread_column(c))]
+    out = ""
+    if err:
+        out += f"; black bars: error estimate ({', '.join(f'`{c}`' for c in err)}; median over the runs at an x)"
+    if spread:
+        out += f"; hatched band (wide faint bars for a scatter): ± ½ spread over periapse replicas ({', '.join(f'`{c}`' for c in spread)})"
+    return out
+
+
 def plan_report(runs: pl.DataFrame, meta: dict, units: dict | None = None) -> list[PlotSpec]:
     """Which figures a campaign gets, in order; ``make_report`` draws them.
 
@@ -368,12 +547,17 @@ def plan_report(runs: pl.DataFrame, meta: dict, units: dict | None = None) -> li
         if not _has_values(ok, param):
             continue
         sname = _safe_name(param)
+        numerics = (
+            f" `{param}` is a numerical setting: the change along it is discretisation "
+            "uncertainty, not a design trend." if param in qn.NON_DESIGN else ""
+        )
         if strain_cols:
             specs.append(
                 PlotSpec(
                     f"peak_strain_vs_{sname}.png",
                     f"Peak strain ({', '.join(_column_note(c) for c in strain_cols)}) against "
-                    f"{axis_label(param, units)}, ok runs, strain limit {limit:g} dashed.",
+                    f"{axis_label(param, units)}, ok runs, strain limit {limit:g} dashed"
+                    + _error_note(ok, strain_cols) + "." + numerics,
                     lambda p, param=param, cols=strain_cols: draw_against(
                         ok, param, cols, p, units, hline=limit, title="peak strain"
                     ),
@@ -383,7 +567,8 @@ def plan_report(runs: pl.DataFrame, meta: dict, units: dict | None = None) -> li
             specs.append(
                 PlotSpec(
                     f"delta_apoapse_vs_{sname}.png",
-                    f"Δ apoapse [km] against {axis_label(param, units)}, ok runs.",
+                    f"Δ apoapse [km] against {axis_label(param, units)}, ok runs"
+                    + _error_note(ok, ["delta_apoapse_m"]) + "." + numerics,
                     lambda p, param=param: draw_against(
                         ok, param, ["delta_apoapse_m"], p, units, title="apoapse change"
                     ),
@@ -394,7 +579,8 @@ def plan_report(runs: pl.DataFrame, meta: dict, units: dict | None = None) -> li
             specs.append(
                 PlotSpec(
                     f"slack_events_vs_{sname}.png",
-                    f"Slack events ({', '.join(slack_cols)}) against {axis_label(param, units)}, ok runs.",
+                    f"Slack events ({', '.join(slack_cols)}) against {axis_label(param, units)}, ok runs"
+                    + _error_note(ok, slack_cols) + "." + numerics,
                     lambda p, param=param, cols=slack_cols: draw_against(
                         ok, param, cols, p, units, title="slack events"
                     ),
@@ -493,6 +679,15 @@ def draw_against(
     One value per x: line with markers.  Several runs per x (other parameters
     vary too): median line with a min–max band and the individual runs faint.
     Many distinct x values (sampled parameter): scatter.
+
+    Where the table has ``{y}_error_est`` (Richardson estimate of the error of y at the
+    reported step), black error bars: the run's estimate for one value per x, the median
+    estimate over the runs at that x on the median for grouped x (scatter: one bar per
+    run).  Where it has ``{y}_spread`` (max − min over the periapse replicas), a hatched
+    band of ± half the spread (the median spread for grouped x; scatter: a wide faint bar
+    per run).  The legend gives the
+    median of estimate / |y| over the runs, so that bars too small to see still say how
+    small they are.  NaN / null estimates draw nothing (never a zero bar).
     """
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     sub = df.filter(pl.col(x).is_not_null())
@@ -510,16 +705,32 @@ def draw_against(
     for i, ycol in enumerate(ycols):
         color = _COLORS[i % len(_COLORS)]
         yf, _ = display_scale(ycol, units)
+        ecol, scol = qn.error_column(ycol), qn.spread_column(ycol)
+        has_err, has_spread = _has_values(sub, ecol), _has_values(sub, scol)
         part = sub.filter(pl.col(ycol).is_not_null()).with_columns(
-            (pl.col(ycol).cast(pl.Float64) * yf).alias("__y")
-        ).filter(pl.col("__y").is_not_nan())
+            (pl.col(ycol).cast(pl.Float64) * yf).alias("__y"),
+            ((pl.col(ecol).cast(pl.Float64) * yf).abs() if has_err else pl.lit(None, pl.Float64)).alias("__e"),
+            ((pl.col(scol).cast(pl.Float64) * yf).abs() if has_spread else pl.lit(None, pl.Float64)).alias("__s"),
+        ).filter(pl.col("__y").is_not_nan()).with_columns(pl.col("__e", "__s").fill_nan(None))
         if part.height == 0:
             continue
         xs = part.get_column("__x").to_numpy()
         ys = part.get_column("__y").to_numpy()
         label = series_label(ycol, units)
+        err_note = _relative_note(part, "__e") if has_err else ""
+        spread_note = _relative_note(part, "__s") if has_spread else ""
         if n_distinct > GROUPED_MAX_DISTINCT:
             ax.scatter(xs, ys, s=10, alpha=0.5, color=color, label=label)
+            if has_spread:
+                ss = part.get_column("__s").fill_null(np.nan).to_numpy()
+                m = np.isfinite(ss)
+                ax.errorbar(xs[m], ys[m], yerr=ss[m] / 2.0, fmt="none", ecolor=color, alpha=0.15, elinewidth=4,
+                            label=f"{label}: ± ½ spread (periapse replicas){spread_note}")
+            if has_err:
+                es = part.get_column("__e").fill_null(np.nan).to_numpy()
+                m = np.isfinite(es)
+                ax.errorbar(xs[m], ys[m], yerr=es[m], fmt="none", ecolor=color, alpha=0.5, elinewidth=0.8,
+                            label=f"{label}: ± error estimate{err_note}")
             continue
         grouped = (
             part.group_by("__x")
@@ -527,20 +738,34 @@ def draw_against(
                 pl.col("__y").median().alias("med"),
                 pl.col("__y").min().alias("lo"),
                 pl.col("__y").max().alias("hi"),
+                pl.col("__e").median().alias("err"),
+                pl.col("__s").median().alias("spread"),
                 pl.len().alias("n"),
             )
             .sort("__x")
         )
         gx = grouped.get_column("__x").to_numpy()
-        if grouped.get_column("n").max() > 1:
+        med = grouped.get_column("med").to_numpy()
+        gerr = grouped.get_column("err").fill_null(np.nan).to_numpy()
+        gspread = grouped.get_column("spread").fill_null(np.nan).to_numpy()
+        several = grouped.get_column("n").max() > 1
+        if several:
             ax.fill_between(
                 gx, grouped.get_column("lo").to_numpy(), grouped.get_column("hi").to_numpy(),
-                color=color, alpha=0.18, label=f"{label} min–max",
+                color=color, alpha=0.12, label=f"{label} min–max over runs",
             )
             ax.scatter(xs, ys, s=8, alpha=0.35, color=color)
-            ax.plot(gx, grouped.get_column("med").to_numpy(), "o-", color=color, label=f"{label} median")
-        else:
-            ax.plot(gx, grouped.get_column("med").to_numpy(), "o-", color=color, label=label)
+        ax.plot(gx, med, "o-", color=color, label=f"{label} median" if several else label)
+        if has_spread and np.isfinite(gspread).any():
+            half = np.where(np.isfinite(gspread), gspread / 2.0, 0.0)
+            what = "median ± ½ median spread" if several else "± ½ spread"
+            ax.fill_between(gx, med - half, med + half, facecolor="none", edgecolor=color, hatch="///",
+                            linewidth=0.0, alpha=0.6, label=f"{label}: {what} (periapse replicas){spread_note}")
+        if has_err and np.isfinite(gerr).any():
+            m = np.isfinite(gerr)
+            what = "median ± median error estimate" if several else "± error estimate"
+            ax.errorbar(gx[m], med[m], yerr=gerr[m], fmt="none", ecolor="black", elinewidth=1.2, capsize=4,
+                        label=f"{label}: {what}{err_note}")
     if hline is not None:
         ax.axhline(hline, color="tab:red", linestyle="--", linewidth=1.2, label=f"strain limit {hline:g}")
     ax.set_xlabel(axis_label(x, units))
@@ -548,8 +773,16 @@ def draw_against(
     if title:
         ax.set_title(f"{title} vs {axis_label(x, units).split(' [')[0]}")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize="small")
+    # beside the axes: with error bars and bands the legend is long and would hide the data
+    ax.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     save(fig, path)
+
+
+def _relative_note(part: pl.DataFrame, col: str) -> str:
+    """``" (median 0.12 % of |y|)"`` for an error or spread column of a plotted series."""
+    rel = part.select((pl.col(col) / pl.col("__y").abs()).alias("r")).get_column("r")
+    rel = rel.filter(rel.is_finite()).drop_nulls()
+    return f" (median {100 * float(rel.median()):.2g} % of |y|)" if rel.len() else ""
 
 
 def _common_ylabel(cols: list[str], units: dict) -> str:
@@ -574,6 +807,32 @@ def _grid(df: pl.DataFrame, value: str):
     return lengths, diameters, z
 
 
+def _grid_error(df: pl.DataFrame, value: str, err: str | None):
+    """On the grid of ``_grid``: the error estimate of the run that holds each cell's max
+    (NaN where none), and the cell's max of value − err and of value + err (err = 0 where
+    missing): a cell fails when the first reaches the limit and is undecided when only the
+    second does, as ``quantities.classify_runs`` judges the runs in it."""
+    lengths = sorted(df.get_column("tether_length_m").unique().to_list())
+    diameters = sorted(df.get_column("tether_diameter_m").unique().to_list())
+    shape = (len(diameters), len(lengths))
+    e_at_max, lo, hi = np.full(shape, np.nan), np.full(shape, np.nan), np.full(shape, np.nan)
+    e = pl.col(err).cast(pl.Float64).abs() if err and err in df.columns else pl.lit(None, pl.Float64)
+    v = pl.col(value).cast(pl.Float64)
+    agg = df.with_columns(e.fill_nan(None).alias("__e")).group_by(["tether_length_m", "tether_diameter_m"]).agg(
+        pl.col("__e").sort_by(v, descending=True).first().alias("e"),
+        (v - pl.col("__e").fill_null(0.0)).max().alias("lo"),
+        (v + pl.col("__e").fill_null(0.0)).max().alias("hi"),
+    )
+    li = {x: i for i, x in enumerate(lengths)}
+    di = {x: i for i, x in enumerate(diameters)}
+    for row in agg.iter_rows(named=True):
+        ij = (di[row["tether_diameter_m"]], li[row["tether_length_m"]])
+        for arr, key in ((e_at_max, "e"), (lo, "lo"), (hi, "hi")):
+            if row[key] is not None:
+                arr[ij] = row[key]
+    return e_at_max, lo, hi
+
+
 def draw_strain_heatmap(
     ok: pl.DataFrame, path: Path, units: dict, limit: float, by_periapse: bool,
     column: str = qn.PASS_PEAK, masked: int = 0,
@@ -581,7 +840,13 @@ def draw_strain_heatmap(
     """Max of the strain ``column`` (the survival peak, or the in-pass peak) on the
     (length, diameter) grid; cells are the grid points (equal-width, labelled with
     their values), red contour = strain limit.  ``ok`` holds the ok runs with
-    incomplete windows already masked (``ok_values``); ``masked`` of them were."""
+    incomplete windows already masked (``ok_values``); ``masked`` of them were.
+
+    With ``{column}_error_est``: each cell's text adds ± the estimate of its max run, a
+    cell some run of which fails (value − err ≥ limit) is outlined red, one that only
+    straddles the limit (value + err ≥ limit) orange dotted: undecided.  Without it the
+    estimate is 0 and only the red outline remains."""
+    err_col = qn.error_column(column) if _has_values(ok, qn.error_column(column)) else None
     data = ok.filter(
         pl.col(column).is_not_null()
         & pl.col(column).is_not_nan()
@@ -615,6 +880,7 @@ def draw_strain_heatmap(
     if not panels:
         panels = [("all runs", data)]
     grids = [(title, *_grid(part, column)) for title, part in panels]
+    errors = [_grid_error(part, column, err_col) for _, part in panels]
     finite = np.concatenate([g[3][np.isfinite(g[3])] for g in grids] + [np.array([limit])])
     vmin, vmax = float(finite.min()), float(finite.max())
     ncols = min(3, len(grids))
@@ -623,7 +889,7 @@ def draw_strain_heatmap(
         nrows, ncols, figsize=(4.6 * ncols + 1.0, 3.9 * nrows), squeeze=False, layout="constrained"
     )
     mesh = None
-    for ax, (title, lengths, diameters, z) in zip(axes.flat, grids):
+    for ax, (title, lengths, diameters, z), (ez, zlo, zhi) in zip(axes.flat, grids, errors):
         zm = np.ma.masked_invalid(z)
         mesh = ax.pcolormesh(
             np.arange(len(lengths) + 1) - 0.5, np.arange(len(diameters) + 1) - 0.5, zm,
@@ -637,15 +903,23 @@ def draw_strain_heatmap(
                     levels=[limit], colors="red", linewidths=2,
                 )
         for (i, j), v in np.ndenumerate(z):
-            if np.isfinite(v) and v > limit:  # outline cells over the limit (coarse grids)
+            if not np.isfinite(v):
+                continue
+            if zlo[i, j] >= limit:  # some run of the cell fails (coarse grids)
                 ax.add_patch(
                     plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, edgecolor="red",
                                   linewidth=1.5, linestyle="--")
                 )
+            elif zhi[i, j] >= limit:  # an error bar straddles the limit: undecided
+                ax.add_patch(
+                    plt.Rectangle((j - 0.45, i - 0.45), 0.9, 0.9, fill=False, edgecolor="orange",
+                                  linewidth=1.8, linestyle=":")
+                )
         if z.size <= 100:
             for (i, j), v in np.ndenumerate(z):
                 if np.isfinite(v):
-                    ax.text(j, i, f"{v:.3g}", ha="center", va="center", fontsize=8,
+                    text = f"{v:.3g}" + (f"\n±{ez[i, j]:.1g}" if np.isfinite(ez[i, j]) else "")
+                    ax.text(j, i, text, ha="center", va="center", fontsize=7 if "\n" in text else 8,
                             color="white" if v < (vmin + vmax) / 2 else "black")
                 else:
                     ax.text(j, i, "no value", ha="center", va="center", fontsize=7, color="grey")
@@ -668,12 +942,16 @@ def draw_strain_heatmap(
         cbar = fig.colorbar(mesh, ax=axes.ravel().tolist(), shrink=0.9)
         cbar.set_label(f"max {pretty_name(column)} [-]")
         cbar.ax.axhline(limit, color="red", linewidth=2)
-    note = " (no window columns: in-pass peak)" if column == qn.PASS_PEAK else ""
+    no_windows = column == qn.PASS_PEAK and not qn.snap_windows(ok.columns)
+    note = " (no window columns: in-pass peak)" if no_windows else ""
     if masked:
         note += f", {masked} run(s) with an incomplete window masked"
+    legend = f"red: strain limit {limit:g}"
+    if err_col:
+        legend += ";\ncell text: max ± its error estimate; orange dotted: undecided (error bar straddles the limit)"
     fig.suptitle(
         f"{pretty_name(column)[0].upper()}{pretty_name(column)[1:]}{note}\n"
-        f"over tether length × diameter (red: strain limit {limit:g})"
+        f"over tether length × diameter ({legend})"
     )
     save(fig, path)
 
@@ -734,8 +1012,132 @@ def _md_table(header: list[str], rows: list[list[str]]) -> str:
     return "\n".join(lines)
 
 
+def _pct(x) -> str:
+    return "n/a" if x is None or not math.isfinite(x) else f"{100 * x:.3g} %"
+
+
+def _design_text(row: dict, keys: list[str], units: dict) -> str:
+    return ", ".join(f"{pretty_name(k)} {format_value(k, row[k], units)}" for k in keys if k != qn.SAMPLE_COLUMN)
+
+
+def _lightest_lines(designs: pl.DataFrame, keys: list[str], column: str, units: dict, what: str) -> list[str]:
+    passing = designs.filter(pl.col("verdict") == "pass")
+    if passing.height == 0:
+        return [f"- {what}: none passes."]
+    row = passing.row(0, named=True)
+    lighter = designs.filter(
+        (pl.col("verdict") == "undecided") & (pl.col("tether_mass_kg") < row["tether_mass_kg"])
+    ).height
+    text = f"- {what}: **{_design_text(row, keys, units)}**"
+    if row["tether_mass_kg"] is not None:
+        text += f", tether mass {format_value('tether_mass_kg', row['tether_mass_kg'], units)}"
+    if row["max_peak"] is not None:
+        text += f"; largest `{column}` {row['max_peak']:.4g}"
+        if row["max_error_est"] is not None:
+            text += f", largest error estimate {row['max_error_est']:.2g}"
+        if row["discretisation_spread"] is not None and any(c.endswith("_values") for c in designs.columns):
+            text += f", discretisation spread (max − min over the settings) {row['discretisation_spread']:.2g}"
+    checked = [f"`{c[:-7]}` ∈ {{{', '.join(f'{v:g}' for v in row[c])}}}" for c in designs.columns if c.endswith("_values")]
+    text += f"; passes at all {row['settings']} of its runs"
+    if checked:
+        text += " (" + ", ".join(checked) + ": numerical settings, not part of the design)"
+    lines = [text + "."]
+    if lighter:
+        lines.append(f"  {lighter} lighter design(s) are undecided: their error bars straddle the limit "
+                     "at some setting; a finer step or mesh would decide them.")
+    return lines
+
+
+def verdict_section(runs: pl.DataFrame, meta: dict, units: dict) -> list[str]:
+    """``index.md``: runs and designs by pass / undecided / fail and the lightest passing design."""
+    column = qn.survival_peak_column(runs.columns)
+    limit = strain_limit(meta)
+    lines = ["## Survival verdicts", ""]
+    if column is None:
+        return lines + ["No survival peak in this table: no verdicts."]
+    err_col = qn.error_column(column)
+    has_err = err_col in runs.columns
+    judged = run_verdicts(runs, meta)
+    designs = design_table(runs, meta)
+    all_keys = qn.design_keys(judged, varied_parameters(runs, meta))
+    # the design text names what varies; constant parameters are the same for every design
+    keys = [c for c in all_keys if judged.get_column(c).drop_nulls().n_unique() > 1] or all_keys
+    settings = qn.varied_settings(judged)
+    lines.append(
+        f"Each run is judged on `{column}` against the strain limit {limit:g}"
+        + (f" with its error estimate `{err_col}`" if has_err else " (no error estimate in this table: err = 0)")
+        + ": pass when peak + err < limit, fail when peak − err ≥ limit, **undecided** in between "
+        "(the error bar straddles the limit, or the window is incomplete and its lower bound is "
+        "below the limit); `run_failed`: status not ok. A design is the set of physical parameters "
+        f"({', '.join(f'`{k}`' for k in all_keys) or 'none'}), never the numerical settings"
+        + (f" ({', '.join(f'`{c}`' for c in settings)} vary here: discretisation uncertainty)" if settings else "")
+        + "; it passes only if every one of its runs passes, fails if any fails, else it is undecided "
+        "(or `run_failed`)."
+    )
+    lines.append("")
+    by_run = verdict_counts(judged.get_column("verdict").to_list())
+    by_design = verdict_counts(designs.get_column("verdict").to_list()) if designs.height else {}
+    names = [v for v in by_run if by_run[v] or by_design.get(v)]
+    lines.append(_md_table(
+        ["verdict", "runs", "designs"],
+        [[v, str(by_run.get(v, 0)), str(by_design.get(v, 0)) if v in qn.DESIGN_VERDICTS else "–"] for v in names]
+        + [["total", str(judged.height), str(designs.height)]],
+    ))
+    lines.append("")
+    if designs.height and _has_values(runs, "tether_mass_kg"):
+        lines += _lightest_lines(designs, keys, column, units, "Lightest passing design")
+        if "periapse_altitude_m" in keys and judged.get_column("periapse_altitude_m").n_unique() > 1:
+            every = design_table(runs, meta, every=("periapse_altitude_m",))
+            lines += _lightest_lines(
+                every, [k for k in keys if k != "periapse_altitude_m"], column, units,
+                "Lightest tether passing at every periapse",
+            )
+    return lines
+
+
+def accuracy_section(runs: pl.DataFrame, meta: dict) -> list[str]:
+    """``index.md``: accuracy targets met, refinements, median relative error estimates."""
+    acc = accuracy_summary(runs, meta)
+    lines = ["## Accuracy of the rows", ""]
+    if acc["accuracy_met"] is None and acc["refinements"] is None and not acc["outputs"]:
+        return lines + ["No error estimates in this table (`integrator.error_estimate` and "
+                        "`integrator.accuracy` off)."]
+    if acc["accuracy_met"] is not None:
+        m = acc["accuracy_met"]
+        lines.append(f"- accuracy target met (`accuracy_met`): {m['true']} of {acc['rows']} rows "
+                     f"(not met: {m['false']}, no value: {m['missing']})")
+    if acc["refinements"] is not None:
+        r = acc["refinements"]
+        lines.append(f"- needed refinements (`refinements` > 0): {r['refined']} of {acc['rows']} rows "
+                     f"(none: {r['none']}, no value: {r['missing']}, most step halvings: {r['max']})")
+    if acc["outputs"]:
+        lines += [
+            *([""] if len(lines) > 2 else []),
+            "Medians over the ok runs of the per-run ratios: error estimate / |q| (`q_error_est`, "
+            "Richardson), chaotic spread / |q| (`q_spread`, periapse replicas) and, per physical "
+            "design, (max − min over its numerical settings) / median |q| (discretisation). Where "
+            "the spread is much larger than the estimate the quantity is chaotic, not inaccurate.",
+            "",
+        ]
+        rows = []
+        for o in acc["outputs"]:
+            note = ""
+            if o["rel_spread"] is not None and o["rel_error"] is not None and o["rel_spread"] > 10 * o["rel_error"]:
+                note = "chaotic (spread ≫ estimate)"
+            rows.append([f"`{o['quantity']}`", str(o["estimates"]), _pct(o["rel_error"]),
+                         _pct(o["rel_spread"]),
+                         o["rel_discretisation"] if isinstance(o["rel_discretisation"], str)
+                         else _pct(o["rel_discretisation"]), note])
+        lines.append(_md_table(
+            ["quantity", "rows with a value and an estimate", "median error est. / abs(q)", "median spread / abs(q)",
+             "median discretisation spread / abs(q)", "note"], rows,
+        ))
+    return lines
+
+
 def write_index(
-    out: Path, directory: Path, runs: pl.DataFrame, meta: dict, written: list[PlotSpec]
+    out: Path, directory: Path, runs: pl.DataFrame, meta: dict, written: list[PlotSpec],
+    units: dict | None = None,
 ) -> Path:
     counts = status_counts(runs)
     table = exceedance_table(runs, meta)
@@ -781,6 +1183,7 @@ def write_index(
         )
     else:
         parts.append("No exceedance columns in this campaign.")
+    parts += ["", *verdict_section(runs, meta, units or {}), "", *accuracy_section(runs, meta)]
     parts += ["", "## Figures", ""]
     parts += [f"- [{s.filename}]({s.filename}): {s.caption}" for s in written]
     parts.append("")
@@ -813,7 +1216,7 @@ def make_report(directory, out=None, quiet: bool = True) -> list[Path]:
         paths.append(path)
         if not quiet:
             print(path)
-    index = write_index(out, directory, runs, meta, written)
+    index = write_index(out, directory, runs, meta, written, units)
     if not quiet:
         print(index)
     return paths
