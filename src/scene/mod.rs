@@ -378,11 +378,7 @@ fn check_masses(
     let n = masses.len() - 1;
     for (i, &m) in masses.iter().enumerate() {
         if !usable(m) {
-            let (key, value) = match i {
-                0 => ("orbiter.mass_kg", spec.orbiter.mass_kg),
-                i if i == n => ("probe.mass_kg", spec.probe.mass_kg),
-                _ => ("tether.diameter_m", t.diameter_m),
-            };
+            let (key, value) = node_key(spec, i, n);
             return fail(
                 key,
                 value,
@@ -391,6 +387,16 @@ fn check_masses(
         }
     }
     Ok(())
+}
+
+/// The input key (and its value) a bad quantity of node `i` of `n + 1` comes from: the
+/// orbiter's and the probe's mass at the ends, the tether's diameter inside.
+fn node_key(spec: &SceneSpec, i: usize, n: usize) -> (&'static str, f64) {
+    match i {
+        0 => ("orbiter.mass_kg", spec.orbiter.mass_kg),
+        i if i == n => ("probe.mass_kg", spec.probe.mass_kg),
+        _ => ("tether.diameter_m", spec.tether.diameter_m),
+    }
 }
 
 /// The rest of [`check_masses`]: frequencies, drag areas, the initial state, the duration and
@@ -435,11 +441,7 @@ fn check_derived(d: &Derived<'_>) -> Result<(), SpecError> {
         let r = x.norm();
         let scales = [0.5 * m * v.norm_squared(), gm * m / r, gm * m / (r * r)];
         if let Some(bad) = scales.into_iter().find(|e| !e.is_finite()) {
-            let (key, value) = match i {
-                0 => ("orbiter.mass_kg", spec.orbiter.mass_kg),
-                i if i == n => ("probe.mass_kg", spec.probe.mass_kg),
-                _ => ("tether.diameter_m", t.diameter_m),
-            };
+            let (key, value) = node_key(spec, i, n);
             return fail(
                 key,
                 value,

@@ -590,7 +590,7 @@ pub fn assessment_specs(layout: &SummaryLayout) -> Vec<ColumnSpec> {
             let how = if q.is_count() {
                 "plain difference from the partner step's count"
             } else {
-                "Richardson, order 2, from a second step (2·dt, or dt/2 when 2·dt fails)"
+                "Richardson, order 2, from a second step: 2·dt, or dt/2 where 2·dt is beyond the stability limit or fails"
             };
             out.push(ColumnSpec::new(
                 &format!("{name}_error_est"),
