@@ -292,9 +292,14 @@ pub fn run_assessed(scene: &Scene, ws: &mut Workspace) -> RunOutput {
     } else {
         ladder.get(0, ws);
     }
-    let reported = ladder.get(level, ws).clone();
+    ladder.get(level, ws);
     let mut runs = ladder.runs.len() as u64;
-    drop(ladder);
+    let i = ladder
+        .runs
+        .iter()
+        .position(|(l, _)| *l == level)
+        .expect("the reported level was run");
+    let reported = ladder.runs.swap_remove(i).1;
 
     let spread = (a.replicas > 0).then(|| {
         let base: Vec<f64> = quantities
