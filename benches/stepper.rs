@@ -19,6 +19,7 @@ use aerotether::problems::{PAPER_AEROBRAKING, paper_benchmark, scene_with};
 use aerotether::run::{implicit_for, midpoint_for};
 use aerotether::scene::{GravityChoice, Scene};
 use aerotether::stepper::Corrector;
+use aerotether::stepper::CorrectorSolver;
 use aerotether::stepper::Stepper;
 use aerotether::stepper::StepperMode;
 use aerotether::stepper::Workspace;
@@ -191,6 +192,55 @@ fn apoapse_48_air<const WITH_AIR: usize>(bencher: Bencher, mode: &str) {
     }
     let scene = Scene::build(&scene_with(PAPER_AEROBRAKING, &over)).expect("scene");
     bench_scene(bencher, &scene, mode_of(mode));
+}
+
+/// Issue 17: the converged corrector solved by Newton and by the fixed-point iteration against
+/// the one-pass corrector, all three at the converged scene's step (the same dt), on the
+/// aerobraking tether of 6, 24 and 96 segments from periapse; `WITH_AIR` 1 = in the
+/// atmosphere, 0 = without it. The ratio newton / one-pass is the issue's step-cost ratio.
+#[divan::bench(args = ["one-pass", "newton", "fixed-point"], consts = [0, 1])]
+fn corrector_same_dt_6<const WITH_AIR: usize>(bencher: Bencher, solver: &str) {
+    same_dt(bencher, 6, WITH_AIR == 1, solver);
+}
+
+/// [`corrector_same_dt_6`] on 24 segments.
+#[divan::bench(args = ["one-pass", "newton", "fixed-point"], consts = [0, 1])]
+fn corrector_same_dt_24<const WITH_AIR: usize>(bencher: Bencher, solver: &str) {
+    same_dt(bencher, 24, WITH_AIR == 1, solver);
+}
+
+/// [`corrector_same_dt_6`] on 96 segments.
+#[divan::bench(args = ["one-pass", "newton", "fixed-point"], consts = [0, 1])]
+fn corrector_same_dt_96<const WITH_AIR: usize>(bencher: Bencher, solver: &str) {
+    same_dt(bencher, 96, WITH_AIR == 1, solver);
+}
+
+fn same_dt(bencher: Bencher, n: usize, air: bool, solver: &str) {
+    let scene = aerobraking(n, air, StepperMode::Converged, 1.0);
+    let GravityChoice::J2(g) = &scene.gravity else {
+        panic!("the aerobraking scene uses J2")
+    };
+    match &scene.drag {
+        Some(d) => time_solver(bencher, &scene, g, d, solver),
+        None => time_solver(bencher, &scene, g, &NoAero, solver),
+    }
+}
+
+fn time_solver<G: Gravity, A: Aero>(
+    bencher: Bencher,
+    scene: &Scene,
+    gravity: &G,
+    aero: &A,
+    solver: &str,
+) {
+    let mut st = midpoint_for(scene, gravity, aero);
+    match solver {
+        "one-pass" => st.corrector = Corrector::OnePass,
+        "newton" => st.convergence.solver = CorrectorSolver::Newton,
+        "fixed-point" => st.convergence.solver = CorrectorSolver::FixedPoint,
+        other => panic!("unknown solver {other}"),
+    }
+    time_steps(bencher, scene, &st);
 }
 
 fn main() {

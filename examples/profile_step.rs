@@ -1,5 +1,6 @@
 //! Steps the aerobraking tether from periapse (every node in the atmosphere) for profiling:
-//! `profile_step [one-pass|converged|implicit] [segments] [steps] [air|vacuum] [repetitions]`, e.g. under
+//! `profile_step [one-pass|converged|fixed-point|implicit] [segments] [steps] [air|vacuum] [repetitions]`
+//! (`fixed-point`: the converged mode with `integrator.solver = "fixed-point"`), e.g. under
 //! `valgrind --tool=callgrind target/release/examples/profile_step converged 48 200 air`.
 use aerotether::forces::drag::{Aero, NoAero};
 use aerotether::forces::gravity::Gravity;
@@ -25,16 +26,21 @@ fn repeat<S: Stepper>(scene: &Scene, st: &S, k: u64, reps: u32) -> (f64, f64, f6
     let mut ws = Workspace::new();
     let mut best = f64::INFINITY;
     let mut iters = 0u64;
+    let mut tangents = 0u64;
     let total = std::time::Instant::now();
     for _ in 0..reps {
         st.init(&mut ws, &scene.x0, &scene.v0);
         let t = std::time::Instant::now();
         iters = 0;
+        tangents = 0;
         for _ in 0..k {
-            iters += st.step(&mut ws).expect("step").iterations as u64;
+            let info = st.step(&mut ws).expect("step");
+            iters += info.iterations as u64;
+            tangents += info.tangents as u64;
         }
         best = best.min(t.elapsed().as_secs_f64() / k as f64);
     }
+    eprintln!("tangents/step {:.3}", tangents as f64 / k as f64);
     (iters as f64 / k as f64, best, total.elapsed().as_secs_f64())
 }
 
@@ -45,11 +51,16 @@ fn main() {
     let k: u64 = args.get(3).map(|s| s.parse().unwrap()).unwrap_or(200);
     let air = args.get(4).map(String::as_str).unwrap_or("air") == "air";
     let reps: u32 = args.get(5).map(|s| s.parse().unwrap()).unwrap_or(1);
+    let (mode, solver) = match mode {
+        "fixed-point" => ("converged", "\"fixed-point\""),
+        m => (m, "\"newton\""),
+    };
     let mode_toml = format!("\"{mode}\"");
     let mut over = vec![
         ("tether.segments", segments),
         ("orbit.start", "\"periapse\""),
         ("integrator.mode", mode_toml.as_str()),
+        ("integrator.solver", solver),
     ];
     if !air {
         over.push(("atmosphere.model", "\"none\""));

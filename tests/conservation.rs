@@ -111,7 +111,14 @@ fn energy_never_increases_below_rho_one() {
                 "rho {rho}: algorithmic energy rose by {} J",
                 s.algorithmic_energy_max_rise
             );
-            assert!(s.energy_end < s.energy_start);
+            // E itself is Ẽ minus ½dt²(β − γ/2)Σm|a|², which need not fall at the last step:
+            // at ρ_b = 0.9 the whole run dissipates ~0.02 J of 6e9 J, so E may end within
+            // round-off (1e-13·|E|) of where it started.
+            assert!(
+                s.energy_end - s.energy_start <= 1e-13 * s.energy_start.abs(),
+                "rho {rho}: E rose by {} J",
+                s.energy_end - s.energy_start
+            );
         }
     }
 }
@@ -130,6 +137,11 @@ fn issue19_algorithmic_energy_uses_the_substep_after_halving() {
     for (k, x) in [
         ("tether.segments", toml::Value::Integer(6)),
         ("integrator.mode", toml::Value::String("converged".into())),
+        // The fixed-point iteration is what fails above Ω_iter; Newton would not need the retry.
+        (
+            "integrator.solver",
+            toml::Value::String("fixed-point".into()),
+        ),
         ("integrator.rho_b", toml::Value::Float(0.5)),
         ("integrator.dt_limit_multiple", toml::Value::Float(1.1)),
         ("integrator.max_step_halvings", toml::Value::Integer(2)),

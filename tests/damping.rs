@@ -18,7 +18,8 @@ use aerotether::problems::{PAPER_AEROBRAKING, scene_with};
 use aerotether::run::{Status, run_scene};
 use aerotether::scene::Scene;
 use aerotether::stepper::{
-    Convergence, Corrector, DragMass, GenAlphaParams, Implicit, Midpoint, Model, Stepper, Workspace,
+    Convergence, Corrector, CorrectorSolver, DragMass, GenAlphaParams, Implicit, Midpoint, Model,
+    Stepper, Workspace,
 };
 use proptest::prelude::*;
 
@@ -123,6 +124,7 @@ const CONVERGENCE: Convergence = Convergence {
     tolerance: 1e-10,
     max_iterations: 100,
     position_floor: 1e-9,
+    solver: CorrectorSolver::FixedPoint,
 };
 
 #[test]

@@ -7,8 +7,8 @@ use aerotether::forces::drag::{Aero, Counters, DragSample};
 use aerotether::forces::elastic::ElasticTether;
 use aerotether::problems::Harmonic;
 use aerotether::stepper::{
-    Convergence, Corrector, DragMass, GenAlphaParams, Midpoint, Model, StepFailure, Stepper,
-    Workspace,
+    Convergence, Corrector, CorrectorSolver, DragMass, GenAlphaParams, Midpoint, Model,
+    StepFailure, Stepper, Workspace,
 };
 
 /// Quadratic drag `F = −k|V|V` in a still, uniform atmosphere.
@@ -66,6 +66,7 @@ fn one_step(
             tolerance: 1e-12,
             max_iterations: 200,
             position_floor: 1e-12,
+            solver: CorrectorSolver::FixedPoint,
         },
         drag_mass: mass,
     };

@@ -6,7 +6,9 @@ use aerotether::V3;
 use aerotether::problems::{self, Harmonic, scene_with};
 use aerotether::run::{Status, run_scene};
 use aerotether::scene::Scene;
-use aerotether::stepper::{Convergence, GenAlphaParams, Implicit, Stepper, Workspace};
+use aerotether::stepper::{
+    Convergence, CorrectorSolver, GenAlphaParams, Implicit, Stepper, Workspace,
+};
 use nalgebra::Matrix3;
 
 fn oscillator(rho_b: f64, dt: f64) -> (Matrix3<f64>, f64) {
@@ -22,6 +24,7 @@ fn oscillator(rho_b: f64, dt: f64) -> (Matrix3<f64>, f64) {
             tolerance: if dt > 1e4 { 1e-4 } else { 1e-6 },
             max_iterations: 10,
             position_floor: 1e-300,
+            solver: CorrectorSolver::FixedPoint,
         },
     };
     let mut ws = Workspace::new();
@@ -123,6 +126,7 @@ fn implicit_mode_is_second_order() {
                     tolerance: 1e-14,
                     max_iterations: 10,
                     position_floor: 1e-300,
+                    solver: CorrectorSolver::FixedPoint,
                 },
             };
             let mut ws = Workspace::new();

@@ -20,6 +20,10 @@ fn scene(steps: u64) -> Scene {
     for (k, x) in [
         ("tether.segments", toml::Value::Integer(6)),
         ("integrator.mode", toml::Value::String("converged".into())),
+        (
+            "integrator.solver",
+            toml::Value::String("fixed-point".into()),
+        ),
         ("integrator.rho_b", toml::Value::Float(0.5)),
         ("integrator.dt_limit_multiple", toml::Value::Float(1.1)),
         ("integrator.max_step_halvings", toml::Value::Integer(2)),

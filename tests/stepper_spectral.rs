@@ -5,7 +5,8 @@
 use aerotether::V3;
 use aerotether::problems::{self, Harmonic};
 use aerotether::stepper::{
-    Convergence, Corrector, DragMass, GenAlphaParams, Midpoint, Stepper, StepperMode, Workspace,
+    Convergence, Corrector, CorrectorSolver, DragMass, GenAlphaParams, Midpoint, Stepper,
+    StepperMode, Workspace,
 };
 use nalgebra::Matrix3;
 
@@ -29,6 +30,7 @@ fn amplification(mode: StepperMode, rho_b: f64, omega_dt: f64) -> Matrix3<f64> {
             tolerance: 1e-13,
             max_iterations: 20_000,
             position_floor: 1e-300,
+            solver: CorrectorSolver::FixedPoint,
         },
         drag_mass: DragMass::Block,
     };

@@ -73,6 +73,19 @@ fn two_thousand_steps_allocate_nothing_in_every_mode() {
         eprintln!("{}: {n} allocations in 2000 steps", mode.as_str());
         assert_eq!(n, 0, "{} mode allocates in its step loop", mode.as_str());
     }
+    // Issue 17: the converged mode's Newton corrector (tangent and factors kept in the
+    // workspace).
+    let scene = scene(
+        StepperMode::Converged,
+        &[("integrator.solver", "\"newton\"")],
+    );
+    let drag: &AtmosphericDrag = scene.drag.as_ref().expect("scene with air");
+    let GravityChoice::J2(g) = scene.gravity else {
+        panic!("the aerobraking scene uses J2")
+    };
+    let n = allocations_per_mode(&scene, &g, drag);
+    eprintln!("converged, newton: {n} allocations in 2000 steps");
+    assert_eq!(n, 0, "the Newton corrector allocates in its step loop");
 }
 
 /// Allocations of one `run_scene` call of `steps` steps with the given workspace.

@@ -90,6 +90,8 @@ pub struct Sample<'a> {
     pub strain: &'a [f64],
     /// Corrector passes of the step (0 at t = 0 and for the baselines).
     pub iterations: u32,
+    /// Work of the step in force evaluations ([`crate::stepper::StepInfo::evaluations`]).
+    pub evaluations: u32,
     /// Whether any node was inside the atmosphere during the step.
     pub inside: bool,
     /// Work of the drag forces over the step [J].
@@ -167,6 +169,7 @@ pub struct RunObservers {
     aero_active: bool,
     iterations_sum: u64,
     iterations_max: u64,
+    evaluations_sum: u64,
     drag_work: f64,
     damping_work: f64,
     pass: pass::PassWindow,
@@ -186,6 +189,7 @@ impl RunObservers {
             aero_active: c.aero_active,
             iterations_sum: 0,
             iterations_max: 0,
+            evaluations_sum: 0,
             drag_work: 0.0,
             damping_work: 0.0,
             pass: pass::PassWindow::new(c.post_pass_time),
@@ -217,6 +221,7 @@ impl RunObservers {
     /// in order; the first guard that trips stops the run.
     pub fn after_step(&mut self, mut s: Sample<'_>) -> Result<(), Stop> {
         self.iterations_sum += s.iterations as u64;
+        self.evaluations_sum += s.evaluations as u64;
         self.iterations_max = self.iterations_max.max(s.iterations as u64);
         self.drag_work += s.drag_work;
         self.damping_work += s.damping_work;
@@ -268,6 +273,11 @@ impl RunObservers {
             0.0
         };
         out.corrector_iterations_max = self.iterations_max;
+        out.force_evaluations_per_step = if last.step > 0 {
+            self.evaluations_sum as f64 / last.step as f64
+        } else {
+            0.0
+        };
         (out, self.series)
     }
 }

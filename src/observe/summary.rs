@@ -150,6 +150,8 @@ pub struct RunSummary {
     pub corrector_iterations_mean: f64,
     /// Most corrector passes in one step.
     pub corrector_iterations_max: u64,
+    /// Mean work per step in force evaluations ([`crate::stepper::StepInfo::evaluations`]).
+    pub force_evaluations_per_step: f64,
     /// Force-evaluation counters.
     pub counters: Counters,
     /// Wall-clock time of the run [s] (of all runs of the row when it was assessed).
@@ -230,6 +232,7 @@ impl RunSummary {
             step_retries: 0,
             corrector_iterations_mean: 0.0,
             corrector_iterations_max: 0,
+            force_evaluations_per_step: 0.0,
             counters: Counters::default(),
             wall_time: 0.0,
             assessment: None,

@@ -175,6 +175,7 @@ fn sample<'a>(
         v: &st.v,
         strain: &st.strain,
         iterations: info.iterations,
+        evaluations: info.evaluations,
         inside: info.inside > 0,
         drag_work: info.drag_work,
         damping_work: info.damping_work,
@@ -195,6 +196,8 @@ fn drive<S: Stepper>(
     stepper.init(ws, &scene.x0, &scene.v0);
     let none = StepInfo {
         iterations: 0,
+        tangents: 0,
+        evaluations: 0,
         inside: 0,
         drag_work: 0.0,
         damping_work: 0.0,

@@ -37,6 +37,8 @@ pub fn step_with_retry<S: Stepper>(
         let sub = dt / parts as f64;
         let mut total = StepInfo {
             iterations: 0,
+            tangents: 0,
+            evaluations: 0,
             inside: 0,
             drag_work: 0.0,
             damping_work: 0.0,
@@ -46,6 +48,8 @@ pub fn step_with_retry<S: Stepper>(
             match stepper.step_dt(ws, sub) {
                 Ok(info) => {
                     total.iterations += info.iterations;
+                    total.tangents += info.tangents;
+                    total.evaluations += info.evaluations;
                     total.inside = total.inside.max(info.inside);
                     total.drag_work += info.drag_work;
                     total.damping_work += info.damping_work;

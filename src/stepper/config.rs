@@ -52,6 +52,32 @@ impl StepperMode {
     }
 }
 
+/// How the converged mode solves its corrector equations (issue 17). Both reach the same
+/// fixed point of Eq. 6–8 (the equations do not change, only how they are solved), to the
+/// same stopping test.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CorrectorSolver {
+    /// The paper's fixed-point iteration (Eq. 6–7 with the drag iteration mass of NUMERICS
+    /// §3), the default: converges at the rate (Ω/Ω_iter)² per pass, only for Ω < Ω_iter.
+    #[default]
+    FixedPoint,
+    /// Modified Newton on the block-tridiagonal tangent of the elastic and drag forces
+    /// ([`super::midpoint`], `Midpoint::newton`): 2–4 passes per step whatever Ω, but each
+    /// pass adds a block-tridiagonal solve (`docs/stepper.md`, "Newton corrector").
+    Newton,
+}
+
+impl CorrectorSolver {
+    /// The name used in files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            CorrectorSolver::Newton => "newton",
+            CorrectorSolver::FixedPoint => "fixed-point",
+        }
+    }
+}
+
 /// How a corrector iterates: the relative tolerance of Eq. 8 (as a norm), the iteration cap and
 /// the floor of the convergence test's scale.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -62,6 +88,9 @@ pub struct Convergence {
     pub max_iterations: u32,
     /// Floor of the scale of the test [m].
     pub position_floor: f64,
+    /// How the converged mode's corrector is solved (ignored by the one-pass and implicit
+    /// modes).
+    pub solver: CorrectorSolver,
 }
 
 /// Stepper settings of a scene (the `[integrator]` table).
@@ -98,6 +127,10 @@ pub struct IntegratorSpec {
     /// Floor of the convergence test's scale [m].
     #[serde(default = "default_floor")]
     pub position_floor_m: f64,
+    /// How the converged mode solves its corrector: `"fixed-point"` (the default, the paper's
+    /// iteration) or `"newton"` (same equations and stopping test, fewer passes).
+    #[serde(default)]
+    pub solver: CorrectorSolver,
     /// Step-halving retry: a step that fails (non-finite state or corrector not converged) is
     /// restored and retaken as 2, then 4, … up to `2^max_step_halvings` equal sub-steps before
     /// the run ends with the failure; 0 (the default) turns the retry off. The converged
@@ -167,6 +200,7 @@ impl Default for IntegratorSpec {
             tolerance: default_tol(),
             max_iterations: default_max_iter(),
             position_floor_m: default_floor(),
+            solver: CorrectorSolver::default(),
             max_step_halvings: 0,
             error_estimate: false,
             accuracy: 0.0,
@@ -214,6 +248,7 @@ impl IntegratorSpec {
             tolerance: self.tolerance,
             max_iterations: self.max_iterations,
             position_floor: self.position_floor_m,
+            solver: self.solver,
         }
     }
 

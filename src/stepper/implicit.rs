@@ -33,6 +33,7 @@
 
 use nalgebra::Matrix3;
 
+use super::chain::BlockChain;
 use super::config::Convergence;
 use super::model::Model;
 use super::params::GenAlphaParams;
@@ -56,10 +57,7 @@ pub struct Scratch {
     d0: Vec<V3>,
     /// Viscous stress of each element at the last Newton iteration (damped tether only).
     visc: Vec<f64>,
-    diag: Vec<Matrix3<f64>>,
-    upper: Vec<Matrix3<f64>>,
-    lower: Vec<Matrix3<f64>>,
-    dinv: Vec<Matrix3<f64>>,
+    tangent: BlockChain,
     rhs: Vec<V3>,
     delta: Vec<V3>,
 }
@@ -86,41 +84,16 @@ impl Scratch {
         self.d0.resize(nodes.saturating_sub(1), z3);
         self.visc.clear();
         self.visc.resize(nodes.saturating_sub(1), 0.0);
-        let z = Matrix3::zeros();
-        for b in [&mut self.diag, &mut self.dinv] {
-            b.clear();
-            b.resize(nodes, z);
-        }
-        for b in [&mut self.upper, &mut self.lower] {
-            b.clear();
-            b.resize(nodes.saturating_sub(1), z);
-        }
+        self.tangent.resize(nodes);
     }
 
-    /// Solves the block-tridiagonal system in place: `delta = S⁻¹ rhs`. Returns false when a
-    /// pivot block is singular.
+    /// Solves the block-tridiagonal system: `delta = S⁻¹ rhs`. Returns false when a pivot
+    /// block is singular.
     fn solve(&mut self) -> bool {
-        let n = self.diag.len();
-        // Forward elimination: D'_i = D_i − L_i D'_{i−1}⁻¹ U_{i−1}, r'_i = r_i − L_i D'_{i−1}⁻¹ r'_{i−1}.
-        match self.diag[0].try_inverse() {
-            Some(inv) => self.dinv[0] = inv,
-            None => return false,
+        if !self.tangent.factor() {
+            return false;
         }
-        for i in 1..n {
-            let l = self.lower[i - 1] * self.dinv[i - 1];
-            let d = self.diag[i] - l * self.upper[i - 1];
-            let r = self.rhs[i] - l * self.rhs[i - 1];
-            self.rhs[i] = r;
-            match d.try_inverse() {
-                Some(inv) => self.dinv[i] = inv,
-                None => return false,
-            }
-        }
-        // Back substitution.
-        self.delta[n - 1] = self.dinv[n - 1] * self.rhs[n - 1];
-        for i in (0..n - 1).rev() {
-            self.delta[i] = self.dinv[i] * (self.rhs[i] - self.upper[i] * self.delta[i + 1]);
-        }
+        self.tangent.solve(&mut self.rhs, &mut self.delta);
         true
     }
 }
@@ -217,6 +190,8 @@ impl<G: Gravity, A: Aero> Stepper for Implicit<'_, G, A> {
         model.end_step(st, &mut sc.v1, &mut sc.a1, dt);
         Ok(StepInfo {
             iterations,
+            tangents: iterations,
+            evaluations: 2 * iterations,
             inside,
             drag_work,
             damping_work,
@@ -322,7 +297,7 @@ impl<G: Gravity, A: Aero> Implicit<'_, G, A> {
         for i in 0..n {
             let m = masses[i];
             sc.f[i] = -m * model.gravity.gradient(&sc.xm[i]);
-            sc.diag[i] =
+            sc.tangent.diag[i] =
                 one_am * m * Matrix3::identity() + (kx * m) * model.gravity.hessian(&sc.xm[i]);
         }
         st.counters.elastic += 1;
@@ -338,8 +313,8 @@ impl<G: Gravity, A: Aero> Implicit<'_, G, A> {
                 tether.damped_dissipative_step_stress(st.strain[e], eps1, 0.5 - af, inv_dt);
             sc.visc[e] = visc;
             if stress == 0.0 && slope == 0.0 {
-                sc.upper[e] = Matrix3::zeros();
-                sc.lower[e] = Matrix3::zeros();
+                sc.tangent.upper[e] = Matrix3::zeros();
+                sc.tangent.lower[e] = Matrix3::zeros();
                 continue;
             }
             let dg = sc.d0[e] + one_af * dd;
@@ -351,10 +326,10 @@ impl<G: Gravity, A: Aero> Implicit<'_, G, A> {
             let k =
                 a_l * (stress * one_af * Matrix3::identity() + (slope / l2) * dg * d1.transpose());
             let kk = c2 * k;
-            sc.diag[e] += kk;
-            sc.diag[e + 1] += kk;
-            sc.upper[e] = -kk;
-            sc.lower[e] = -kk;
+            sc.tangent.diag[e] += kk;
+            sc.tangent.diag[e + 1] += kk;
+            sc.tangent.upper[e] = -kk;
+            sc.tangent.lower[e] = -kk;
         }
         if A::ACTIVE {
             inside = model
@@ -367,7 +342,8 @@ impl<G: Gravity, A: Aero> Implicit<'_, G, A> {
                         sc.f[i] += s.force;
                         let c = s.damping
                             * (Matrix3::identity() + s.direction * s.direction.transpose());
-                        sc.diag[i] += kv * c - kx * model.aero.position_tangent(&sc.xm[i], s);
+                        sc.tangent.diag[i] +=
+                            kv * c - kx * model.aero.position_tangent(&sc.xm[i], s);
                     }
                 }
             }

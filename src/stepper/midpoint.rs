@@ -23,7 +23,10 @@
 //! [`Corrector::Converged`] iterates every force to the tolerance. `M_corr` is the 3×3 per-node
 //! block `m_i I + c_v k_i|V_i|(I + ê êᵀ)` of NUMERICS §3, inverted in closed form.
 
-use super::config::Convergence;
+use nalgebra::Matrix3;
+
+use super::chain::BlockChain;
+use super::config::{Convergence, CorrectorSolver};
 use super::model::Model;
 use super::params::GenAlphaParams;
 use super::state::{State, Workspace};
@@ -53,6 +56,15 @@ pub struct Scratch {
     /// One-pass, damped tether: increments `dt·v_n + ½dt²a_n` (the predicted mid-step
     /// velocity) over which the viscous strain rate is taken.
     dx_rate: Vec<V3>,
+    /// Newton corrector: the tangent and its factors (kept across steps), the residual and the
+    /// acceleration update.
+    tangent: BlockChain,
+    rhs: Vec<V3>,
+    delta: Vec<V3>,
+    /// The step size the kept factors were assembled for (0: none kept).
+    tangent_dt: f64,
+    /// The last step needed more than two passes on kept factors.
+    slow_last: bool,
 }
 
 impl Scratch {
@@ -67,6 +79,8 @@ impl Scratch {
             &mut self.xm,
             &mut self.vm,
             &mut self.dx_rate,
+            &mut self.rhs,
+            &mut self.delta,
         ] {
             b.clear();
             b.resize(nodes, z);
@@ -80,11 +94,17 @@ impl Scratch {
         self.eps1.resize(elements, 0.0);
         self.visc.clear();
         self.visc.resize(elements, 0.0);
+        self.tangent.resize(nodes);
+        self.tangent_dt = 0.0;
+        self.slow_last = false;
     }
 
-    /// Marks the drag samples for clearing (after the run driver restored a saved state).
+    /// Marks the drag samples for clearing and drops the kept Newton factors (after the run
+    /// driver restored a saved state).
     pub(crate) fn invalidate(&mut self) {
         self.drag_live = true;
+        self.tangent_dt = 0.0;
+        self.slow_last = false;
     }
 }
 
@@ -265,6 +285,155 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
     }
 }
 
+impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
+    /// The converged corrector solved by modified Newton (issue 17): the same equations
+    /// `R(a) = F(Δx(a), v_m(a)) − M[(1 − α_m)a + α_m a_n] = 0` as the fixed-point iteration
+    /// (Eq. 6–7), the same stopping test on the change of `Δx` (Eq. 8 as a norm), so the same
+    /// fixed point to the tolerance. Each pass evaluates every force once at the iterate and
+    /// updates `a ← a + S⁻¹R` with the block-tridiagonal tangent
+    /// `S = (1 − α_m)M + β dt²·K_el + ½γ dt·C_drag` ([`Midpoint::assemble_tangent`]).
+    ///
+    /// The factors are kept across passes and steps (modified Newton) and rebuilt at the
+    /// current iterate when a pass contracts the change by less than [`REFACTOR_RATIO`], at
+    /// the start of a step when the last one needed more than two passes on kept factors, when
+    /// the step size changed, or after a restored state. The iteration starts from
+    /// `a⁽⁰⁾ = a_n` with the consistent increment `Δx(a_n) = dt·v_n + ½dt²a_n` (the
+    /// fixed-point iteration's first pass is at `dt·v_n`). Returns (passes, tangents built,
+    /// nodes in the atmosphere at the last pass).
+    // Node loops index several buffers in step; indices read clearer than zips.
+    #[allow(clippy::needless_range_loop)]
+    fn newton(
+        &self,
+        st: &mut State,
+        sc: &mut Scratch,
+        u: &Update,
+        inv_dt: f64,
+    ) -> Result<(u32, u32, usize), StepFailure> {
+        let masses = self.model.masses;
+        let n = masses.len();
+        let conv = &self.convergence;
+        for i in 0..n {
+            sc.dx[i] = u.dt * st.v[i] + u.c1 * st.a[i] + u.c2 * sc.a1[i];
+            sc.v1[i] = st.v[i] + u.c3 * st.a[i] + u.c4 * sc.a1[i];
+        }
+        let mut passes = 0u32;
+        let mut tangents = 0u32;
+        let mut last_change = f64::INFINITY;
+        let mut refactor = sc.tangent_dt != u.dt || sc.slow_last;
+        loop {
+            passes += 1;
+            let inside = self.pass_forces(st, sc, inv_dt, false);
+            for i in 0..n {
+                sc.rhs[i] = sc.f[i] - masses[i] * (u.one_am * sc.a1[i] + u.am * st.a[i]);
+            }
+            if refactor {
+                self.assemble_tangent(st, sc, u, inv_dt);
+                tangents += 1;
+                if !sc.tangent.factor() {
+                    sc.tangent_dt = 0.0;
+                    return Err(StepFailure::NonFinite);
+                }
+                sc.tangent_dt = u.dt;
+                refactor = false;
+            }
+            sc.tangent.solve(&mut sc.rhs, &mut sc.delta);
+            let mut change2 = 0.0;
+            let mut norm2 = 0.0;
+            for i in 0..n {
+                let d = sc.delta[i];
+                sc.a1[i] += d;
+                change2 += (u.c2 * d).norm_squared();
+                sc.dx[i] = u.dt * st.v[i] + u.c1 * st.a[i] + u.c2 * sc.a1[i];
+                sc.v1[i] = st.v[i] + u.c3 * st.a[i] + u.c4 * sc.a1[i];
+                norm2 += sc.dx[i].norm_squared();
+            }
+            if !(change2.is_finite() && norm2.is_finite()) {
+                sc.tangent_dt = 0.0;
+                return Err(StepFailure::NonFinite);
+            }
+            let scale = norm2.sqrt().max(conv.position_floor);
+            let change = change2.sqrt();
+            if change <= conv.tolerance * scale {
+                sc.slow_last = passes > 2 && tangents == 0;
+                return Ok((passes, tangents, inside));
+            }
+            if passes >= conv.max_iterations {
+                sc.tangent_dt = 0.0;
+                return Err(StepFailure::NotConverged {
+                    residual: change / scale,
+                });
+            }
+            // A kept tangent that no longer contracts well (slack changed, the drag grew) is
+            // rebuilt at the current iterate: full Newton from there.
+            if change > REFACTOR_RATIO * last_change {
+                refactor = true;
+            }
+            last_change = change;
+        }
+    }
+
+    /// The converged corrector's tangent `S = −∂R/∂a` at the current iterate into
+    /// `sc.tangent` (module doc of [`crate::stepper::implicit`] for the same blocks at a
+    /// general α_f): per element `i → j` the block
+    /// `β dt²·(A₀/l₀)[S·½ I + (∂S/∂ε₁) d_m d₁ᵀ/l₀²]` of the slack-safe step stress `S`
+    /// (NUMERICS §4, with the Kelvin–Voigt slope `η/dt` on a taut damped element), `d_m` the
+    /// mid-step element vector; per node `(1 − α_m)m I` plus the drag damping block
+    /// `½γ dt·c(I + ê êᵀ)` of NUMERICS §3. The gravity Hessian (a relative
+    /// `β dt² μ/r³ ≈ 10⁻⁶` of the mass block) and the drag's position derivative are left
+    /// out: they slow the contraction by about their size and leave the fixed point as it is.
+    #[allow(clippy::needless_range_loop)]
+    fn assemble_tangent(&self, st: &State, sc: &mut Scratch, u: &Update, inv_dt: f64) {
+        let masses = self.model.masses;
+        let n = masses.len();
+        let tether = &self.model.tether;
+        let a_l = tether.area_over_length();
+        let l2 = tether.element_length * tether.element_length;
+        let t = &mut sc.tangent;
+        let kv = 0.5 * u.c4;
+        for i in 0..n {
+            let mut d = (u.one_am * masses[i]) * Matrix3::identity();
+            if A::ACTIVE && sc.drag_live {
+                let s = &sc.drag[i];
+                if s.damping > 0.0 {
+                    d += (kv * s.damping)
+                        * (Matrix3::identity() + s.direction * s.direction.transpose());
+                }
+            }
+            t.diag[i] = d;
+        }
+        for e in 0..n - 1 {
+            let (eps0, eps1) = (st.strain[e], sc.eps1[e]);
+            let (mut stress, mut slope) = tether.step_stress_and_slope(eps0, eps1);
+            if tether.viscosity > 0.0 && stress > 0.0 {
+                stress = tether.damped_stress(stress, eps0, eps1, inv_dt);
+                if stress > 0.0 && eps1 > 0.0 {
+                    slope += tether.viscosity * inv_dt;
+                } else if stress <= 0.0 {
+                    slope = 0.0;
+                }
+            }
+            if stress == 0.0 && slope == 0.0 {
+                t.upper[e] = Matrix3::zeros();
+                t.lower[e] = Matrix3::zeros();
+                continue;
+            }
+            let dd = sc.dx[e + 1] - sc.dx[e];
+            let d1 = sc.d0[e] + dd;
+            let dm = sc.d0[e] + 0.5 * dd;
+            let k = (u.c2 * a_l)
+                * ((0.5 * stress) * Matrix3::identity() + (slope / l2) * dm * d1.transpose());
+            t.diag[e] += k;
+            t.diag[e + 1] += k;
+            t.upper[e] = -k;
+            t.lower[e] = -k;
+        }
+    }
+}
+
+/// A kept Newton tangent is rebuilt when a pass shrinks the change of `Δx` by less than this
+/// factor (the contraction a fresh tangent gives on a smooth step is far below it).
+pub const REFACTOR_RATIO: f64 = 0.01;
+
 /// Start-of-step element vectors and the predictor (Eq. 1–2).
 fn predict(st: &State, sc: &mut Scratch, dt: f64) {
     let n = st.x.len();
@@ -340,37 +509,51 @@ impl<G: Gravity, A: Aero> Stepper for Midpoint<'_, G, A> {
 
         let conv = &self.convergence;
         let mut iterations = 0u32;
+        let mut tangents = 0u32;
         let mut inside;
-        loop {
-            iterations += 1;
-            inside = self.pass_forces(st, sc, inv_dt, one_pass);
+        if !one_pass && conv.solver == CorrectorSolver::Newton {
+            (iterations, tangents, inside) = self.newton(st, sc, &u, inv_dt)?;
+        } else {
+            loop {
+                iterations += 1;
+                inside = self.pass_forces(st, sc, inv_dt, one_pass);
 
-            let (v, a, f, dr) = (&st.v, &st.a, &sc.f, &sc.drag);
-            let (a1, dx, v1) = (&mut sc.a1, &mut sc.dx, &mut sc.v1);
-            let (diff2, norm2) = if A::ACTIVE && inside > 0 {
-                correct::<true>(&u, masses, v, a, f, dr, a1, dx, v1)
-            } else {
-                correct::<false>(&u, masses, v, a, f, dr, a1, dx, v1)
-            };
-            if !(diff2.is_finite() && norm2.is_finite()) {
-                return Err(StepFailure::NonFinite);
-            }
-            // One pass without drag in play is the explicit scheme: a single evaluation.
-            if one_pass && inside == 0 {
-                break;
-            }
-            let scale = norm2.sqrt().max(conv.position_floor);
-            let change = diff2.sqrt();
-            if change <= conv.tolerance * scale {
-                break;
-            }
-            if iterations >= conv.max_iterations {
-                return Err(StepFailure::NotConverged {
-                    residual: change / scale,
-                });
+                let (v, a, f, dr) = (&st.v, &st.a, &sc.f, &sc.drag);
+                let (a1, dx, v1) = (&mut sc.a1, &mut sc.dx, &mut sc.v1);
+                let (diff2, norm2) = if A::ACTIVE && inside > 0 {
+                    correct::<true>(&u, masses, v, a, f, dr, a1, dx, v1)
+                } else {
+                    correct::<false>(&u, masses, v, a, f, dr, a1, dx, v1)
+                };
+                if !(diff2.is_finite() && norm2.is_finite()) {
+                    return Err(StepFailure::NonFinite);
+                }
+                // One pass without drag in play is the explicit scheme: a single evaluation.
+                if one_pass && inside == 0 {
+                    break;
+                }
+                let scale = norm2.sqrt().max(conv.position_floor);
+                let change = diff2.sqrt();
+                if change <= conv.tolerance * scale {
+                    break;
+                }
+                if iterations >= conv.max_iterations {
+                    return Err(StepFailure::NotConverged {
+                        residual: change / scale,
+                    });
+                }
             }
         }
 
+        let evaluations = if one_pass {
+            1 + if A::ACTIVE && inside > 0 {
+                iterations
+            } else {
+                0
+            }
+        } else {
+            iterations + tangents
+        };
         let mut drag_work = 0.0;
         if A::ACTIVE && inside > 0 {
             for i in 0..n {
@@ -387,6 +570,8 @@ impl<G: Gravity, A: Aero> Stepper for Midpoint<'_, G, A> {
         self.model.end_step(st, &mut sc.v1, &mut sc.a1, dt);
         Ok(StepInfo {
             iterations,
+            tangents,
+            evaluations,
             inside,
             drag_work,
             damping_work,

@@ -6,6 +6,7 @@
 //!   limits of NUMERICS §2;
 //! - [`model`]: masses, tether, gravity and aero: what a force evaluation needs;
 //! - [`state`]: the integrated [`State`] and the reusable, allocation-free [`Workspace`];
+//! - [`chain`]: block-tridiagonal tangents of the chain and their block-Thomas factors;
 //! - [`midpoint`]: the paper's α_f = 1/2 scheme with its one-pass and converged correctors
 //!   (Eq. 1–8), the one every scene shares;
 //! - [`implicit`]: Chung–Hulbert's implicit scheme solved by Newton's method on the
@@ -16,6 +17,7 @@
 //! - [`reference`]: classical baselines (fixed-step RK4, adaptive DOP853) for validation and the
 //!   work-precision report.
 
+pub mod chain;
 pub mod config;
 pub mod implicit;
 pub mod midpoint;
@@ -26,7 +28,7 @@ pub mod reference;
 pub mod spectrum;
 pub mod state;
 
-pub use config::{Convergence, IntegratorSpec, StepperMode};
+pub use config::{Convergence, CorrectorSolver, IntegratorSpec, StepperMode};
 pub use implicit::Implicit;
 pub use midpoint::{Corrector, DragMass, Midpoint};
 pub use model::Model;
@@ -40,6 +42,14 @@ use crate::V3;
 pub struct StepInfo {
     /// Corrector passes (force evaluations of the iterated part) or Newton iterations.
     pub iterations: u32,
+    /// Newton tangents assembled and factorised in the step (the implicit mode and the
+    /// converged mode's Newton corrector; 0 otherwise).
+    pub tangents: u32,
+    /// Work of the step in force evaluations (the `force_evaluations_per_step` column): every
+    /// pass that evaluates the force set counts one (one-pass mode: the conservative forces
+    /// at the predictor, then each drag-only pass with nodes in the atmosphere), every tangent
+    /// assembled and factorised counts one more.
+    pub evaluations: u32,
     /// Nodes inside the atmosphere at the step's force-evaluation point.
     pub inside: usize,
     /// Work of the drag forces over the step, `Σ F_aero·Δx` [J].

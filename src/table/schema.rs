@@ -451,6 +451,13 @@ pub static SUMMARY_COLUMNS: &[SummaryColumn] = &[
         |s| s.corrector_iterations_max
     ),
     col!(
+        "force_evaluations_per_step",
+        F64,
+        "1",
+        "mean work per step in force evaluations: each pass over the force set counts 1 (one-pass: the conservative forces once, then each drag pass in the atmosphere), each Newton tangent assembled and factorised 1 more",
+        |s| s.force_evaluations_per_step
+    ),
+    col!(
         "elastic_evaluations",
         U64,
         "1",

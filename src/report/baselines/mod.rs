@@ -278,6 +278,7 @@ fn sample_of<'a>(
         v,
         strain,
         iterations: 0,
+        evaluations: 0,
         inside,
         drag_work: 0.0,
         damping_work: 0.0,

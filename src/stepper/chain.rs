@@ -1,0 +1,137 @@
+//! Block-tridiagonal systems of a chain of nodes: the Newton tangents of the implicit mode
+//! ([`super::implicit`]) and of the converged mode's Newton corrector ([`super::midpoint`]).
+//!
+//! A tether is a chain, so a tangent that couples each node only to its neighbours is
+//! block-tridiagonal with 3×3 blocks: `S_ii = diag[i]`, `S_i,i+1 = upper[i]`,
+//! `S_i+1,i = lower[i]`. It is factorised by block-Thomas elimination,
+//! `D'_i = D_i − L_i D'_{i−1}⁻¹ U_{i−1}`, in O(N); the factors are kept so that one
+//! factorisation serves several right-hand sides (a modified Newton iteration).
+//!
+//! Caveat: no pivoting across blocks. The tangents solved here are a positive mass block plus
+//! `β dt²` times the stiffness, diagonally dominant at every step the schemes take; a singular
+//! pivot block is reported, not worked around.
+
+use nalgebra::Matrix3;
+
+use crate::V3;
+
+/// A block-tridiagonal matrix of a chain of `n` nodes and its block-Thomas factors.
+#[derive(Debug, Default, Clone)]
+pub struct BlockChain {
+    /// Diagonal blocks (n).
+    pub diag: Vec<Matrix3<f64>>,
+    /// Super-diagonal blocks `S_i,i+1` (n − 1).
+    pub upper: Vec<Matrix3<f64>>,
+    /// Sub-diagonal blocks `S_i+1,i` (n − 1).
+    pub lower: Vec<Matrix3<f64>>,
+    /// `D'_i⁻¹` of the factorisation (n).
+    dinv: Vec<Matrix3<f64>>,
+    /// `L_i D'_{i−1}⁻¹` of the factorisation (n − 1).
+    lfac: Vec<Matrix3<f64>>,
+}
+
+impl BlockChain {
+    /// Sizes every block buffer for `nodes` nodes (zeroed).
+    pub fn resize(&mut self, nodes: usize) {
+        let z = Matrix3::zeros();
+        for b in [&mut self.diag, &mut self.dinv] {
+            b.clear();
+            b.resize(nodes, z);
+        }
+        for b in [&mut self.upper, &mut self.lower, &mut self.lfac] {
+            b.clear();
+            b.resize(nodes.saturating_sub(1), z);
+        }
+    }
+
+    /// Factorises the assembled blocks in place (block-Thomas forward elimination). Returns
+    /// false when a pivot block is singular.
+    pub fn factor(&mut self) -> bool {
+        let n = self.diag.len();
+        match self.diag[0].try_inverse() {
+            Some(inv) => self.dinv[0] = inv,
+            None => return false,
+        }
+        for i in 1..n {
+            let l = self.lower[i - 1] * self.dinv[i - 1];
+            self.lfac[i - 1] = l;
+            let d = self.diag[i] - l * self.upper[i - 1];
+            match d.try_inverse() {
+                Some(inv) => self.dinv[i] = inv,
+                None => return false,
+            }
+        }
+        true
+    }
+
+    /// Solves `S·delta = rhs` with the factors of the last [`BlockChain::factor`]; `rhs` is
+    /// overwritten by the forward-eliminated right-hand side.
+    pub fn solve(&self, rhs: &mut [V3], delta: &mut [V3]) {
+        let n = self.diag.len();
+        for i in 1..n {
+            let r = rhs[i] - self.lfac[i - 1] * rhs[i - 1];
+            rhs[i] = r;
+        }
+        delta[n - 1] = self.dinv[n - 1] * rhs[n - 1];
+        for i in (0..n - 1).rev() {
+            delta[i] = self.dinv[i] * (rhs[i] - self.upper[i] * delta[i + 1]);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A dense solve of the same system (Gaussian elimination on the 3n × 3n matrix) agrees
+    /// with the block-Thomas factors to rounding, and one factorisation serves two
+    /// right-hand sides.
+    #[test]
+    fn block_thomas_matches_a_dense_solve() {
+        let n = 5;
+        let mut c = BlockChain::default();
+        c.resize(n);
+        let mut seed = 1u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        for i in 0..n {
+            c.diag[i] = Matrix3::from_fn(|_, _| rnd()) + 4.0 * Matrix3::identity();
+        }
+        for i in 0..n - 1 {
+            c.upper[i] = Matrix3::from_fn(|_, _| rnd());
+            c.lower[i] = Matrix3::from_fn(|_, _| rnd());
+        }
+        let mut dense = nalgebra::DMatrix::<f64>::zeros(3 * n, 3 * n);
+        for i in 0..n {
+            dense.view_mut((3 * i, 3 * i), (3, 3)).copy_from(&c.diag[i]);
+            if i + 1 < n {
+                dense
+                    .view_mut((3 * i, 3 * i + 3), (3, 3))
+                    .copy_from(&c.upper[i]);
+                dense
+                    .view_mut((3 * i + 3, 3 * i), (3, 3))
+                    .copy_from(&c.lower[i]);
+            }
+        }
+        assert!(c.factor());
+        let lu = dense.lu();
+        for _ in 0..2 {
+            let rhs: Vec<V3> = (0..n).map(|_| V3::new(rnd(), rnd(), rnd())).collect();
+            let b =
+                nalgebra::DVector::from_iterator(3 * n, rhs.iter().flat_map(|v| v.iter().copied()));
+            let want = lu.solve(&b).expect("regular");
+            let mut r = rhs.clone();
+            let mut delta = vec![V3::zeros(); n];
+            c.solve(&mut r, &mut delta);
+            for i in 0..n {
+                for k in 0..3 {
+                    assert!((delta[i][k] - want[3 * i + k]).abs() < 1e-12, "node {i}");
+                }
+            }
+        }
+    }
+}
