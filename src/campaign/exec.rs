@@ -4,8 +4,10 @@
 //! part files and reports progress. Ctrl-C (through [`install_ctrl_c`]) sets the stop flag: no new run starts,
 //! the runs in progress finish, their rows are written, and [`Outcome::interrupted`] is set.
 //!
-//! Memory stays bounded whatever the campaign size: the list of ids to do (8 bytes each), the
-//! channel (a few rows per worker) and one batch of rows.
+//! Memory stays bounded whatever the campaign size (up to [`super::spec::MAX_RUNS`]): the ids
+//! to do are never listed — the workers pull them one at a time from a [`Todo`], which skips
+//! the ids finished before (an [`IdSet`], compact for runs of consecutive ids) — and besides
+//! that only the channel (a few rows per worker) and one batch of rows are held.
 //!
 //! Failures are data: a run that fails physically keeps its status from [`run_scene`]; a run
 //! whose parameters do not make a valid scene is a row with status `invalid_parameters`; a run
@@ -24,6 +26,7 @@ use std::time::{Duration, Instant};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::expand::{RunParams, expand};
+use super::idset::{IdSet, Todo};
 use super::pool::{WorkerPool, thread_count};
 use super::shard::Shard;
 use super::sink::{PartWriter, RUNS_DIR, RowSink, part_metadata};
@@ -373,10 +376,7 @@ pub fn run_campaign(c: &Campaign, opts: &ExecOptions) -> Result<Outcome, Error> 
             }
             let runs = dir.join(RUNS_DIR);
             let scan = resume::scan(&runs, c.run_count(), Some(c.spec_hash()), false)?;
-            let present = shard
-                .ids(c.run_count())
-                .filter(|&id| scan.ids.contains(id))
-                .count() as u64;
+            let present = scan.ids.seen().count_in_shard(shard, c.run_count());
             if present > 0 && !opts.resume {
                 return Err(Error::Refused(format!(
                     "{} already holds {present} of the {} runs of {}; use --resume to run only the missing ones, or another --out",
@@ -394,11 +394,7 @@ pub fn run_campaign(c: &Campaign, opts: &ExecOptions) -> Result<Outcome, Error> 
             let first_seq = resume::next_seq(&runs, shard)?;
             meta::prepare_dir(dir, c)?;
             outcome.removed_tmp = resume::remove_stale_tmp(&runs, shard)?;
-            let todo: Vec<u64> = shard
-                .ids(c.run_count())
-                .filter(|&id| !scan.ids.contains(id))
-                .collect();
-            drop(scan);
+            let todo = Todo::new(shard, c.run_count(), scan.ids.into_seen());
             let writer = PartWriter::new(
                 &runs,
                 shard,
@@ -410,7 +406,7 @@ pub fn run_campaign(c: &Campaign, opts: &ExecOptions) -> Result<Outcome, Error> 
             return execute(c, opts, todo, RowSink::Parts(writer), outcome);
         }
     };
-    let todo: Vec<u64> = shard.ids(c.run_count()).collect();
+    let todo = Todo::new(shard, c.run_count(), IdSet::new());
     execute(c, opts, todo, sink, outcome)
 }
 
@@ -505,11 +501,11 @@ fn write_rows(
 fn execute(
     c: &Campaign,
     opts: &ExecOptions,
-    todo: Vec<u64>,
+    todo: Todo,
     sink: RowSink,
     mut outcome: Outcome,
 ) -> Result<Outcome, Error> {
-    outcome.to_do = todo.len() as u64;
+    outcome.to_do = todo.remaining();
     let pool = WorkerPool::new(outcome.threads, "aerotether-run")?;
     let stop = opts.stop.clone();
     let status_col = c
@@ -527,8 +523,8 @@ fn execute(
             let reporter = Reporter::new(mode, name, total, every);
             write_rows(rx, sink, status_col, flush_every, stop_w, reporter, total)
         });
-        pool.run(
-            &todo,
+        pool.run_stream(
+            todo,
             &stop,
             |id, ws| run_one(c, id, ws),
             |id, message| panic_row(c, id, &message),

@@ -22,6 +22,7 @@ pub mod dist;
 pub mod estimate;
 pub mod exec;
 pub mod expand;
+pub mod idset;
 pub mod meta;
 pub mod outer;
 pub mod pool;

@@ -5,6 +5,7 @@
 
 use std::any::Any;
 use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use rayon::prelude::*;
@@ -88,10 +89,43 @@ impl WorkerPool {
     }
 }
 
+impl WorkerPool {
+    /// Like [`WorkerPool::run`], for ids pulled one at a time from `ids` (a campaign's ids to
+    /// do, never listed): each worker takes the next id when it is free, with one
+    /// [`Workspace`] for all its jobs. No id is taken once `stop` is set, so a stop leaves the
+    /// rest of `ids` untouched.
+    pub fn run_stream<I, T, J, P, E>(&self, ids: I, stop: &AtomicBool, job: J, on_panic: P, emit: E)
+    where
+        I: Iterator<Item = u64> + Send,
+        J: Fn(u64, &mut Workspace) -> T + Sync,
+        P: Fn(u64, String) -> T + Sync,
+        E: Fn(T) -> bool + Sync,
+    {
+        let ids = Mutex::new(ids);
+        // A job panics outside the lock, so the lock is never poisoned; take it anyway.
+        let next = || ids.lock().unwrap_or_else(|e| e.into_inner()).next();
+        self.pool.broadcast(|_| {
+            let mut ws = Workspace::new();
+            while !stop.load(Ordering::Relaxed) {
+                let Some(id) = next() else { return };
+                let item = match catch_unwind(AssertUnwindSafe(|| job(id, &mut ws))) {
+                    Ok(item) => item,
+                    Err(payload) => {
+                        ws = Workspace::new();
+                        on_panic(id, panic_message(payload.as_ref()))
+                    }
+                };
+                if !emit(item) {
+                    stop.store(true, Ordering::SeqCst);
+                }
+            }
+        });
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::sync::Mutex;
 
     #[test]
     fn every_id_once_and_a_panic_becomes_an_item() {
@@ -142,6 +176,46 @@ mod tests {
         );
         assert!(stop.load(Ordering::SeqCst));
         assert_eq!(emitted.into_inner().unwrap(), 1);
+    }
+
+    #[test]
+    fn a_stream_runs_every_id_once_and_stops_taking_ids() {
+        let pool = WorkerPool::new(3, "pool-test").unwrap();
+        let got = Mutex::new(Vec::new());
+        pool.run_stream(
+            (0..200u64).filter(|id| id % 3 != 1),
+            &AtomicBool::new(false),
+            |id, _ws| {
+                if id == 9 {
+                    panic!("job {id} fails");
+                }
+                Ok(id)
+            },
+            |id, message| Err((id, message)),
+            |item| {
+                got.lock().unwrap().push(item);
+                true
+            },
+        );
+        let mut got = got.into_inner().unwrap();
+        got.sort();
+        let want: Vec<_> = (0..200u64)
+            .filter(|id| id % 3 != 1 && *id != 9)
+            .map(Ok)
+            .chain([Err((9, "job 9 fails".to_string()))])
+            .collect();
+        assert_eq!(got, want);
+
+        // Stopped by the first refused item: the single worker takes no further id.
+        let pool = WorkerPool::new(1, "pool-test").unwrap();
+        let stop = AtomicBool::new(false);
+        let taken = std::sync::atomic::AtomicU64::new(0);
+        let ids = (0..u64::MAX).inspect(|_| {
+            taken.fetch_add(1, Ordering::SeqCst);
+        });
+        pool.run_stream(ids, &stop, |id, _ws| id, |id, _| id, |_| false);
+        assert!(stop.load(Ordering::SeqCst));
+        assert_eq!(taken.load(Ordering::SeqCst), 1);
     }
 
     #[test]

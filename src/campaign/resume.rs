@@ -9,22 +9,25 @@
 
 use std::collections::BTreeMap;
 use std::fs::File;
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use arrow_array::{Array, StringArray, UInt64Array};
 use parquet::arrow::ProjectionMask;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
+use super::idset::IdSet;
 use super::shard::Shard;
 use super::sink::check_part_name;
 use crate::error::Error;
 
-/// How often each run id occurs, as two bit sets (seen once, seen again).
+/// How often each run id occurs, as two compact sets (seen once, seen again): memory grows
+/// with the finished runs' layout, not with the run count (see [`IdSet`]).
 #[derive(Debug, Clone, Default)]
 pub struct IdCounts {
     run_count: u64,
-    seen: Vec<u64>,
-    again: Vec<u64>,
+    seen: IdSet,
+    again: IdSet,
     /// Rows whose run id is ≥ the run count.
     pub out_of_range: u64,
     /// Rows read.
@@ -32,15 +35,11 @@ pub struct IdCounts {
 }
 
 impl IdCounts {
-    /// Empty counts for ids `0..run_count`.
+    /// Empty counts for ids `0..run_count` (allocates nothing).
     pub fn new(run_count: u64) -> Self {
-        let words = run_count.div_ceil(64) as usize;
         IdCounts {
             run_count,
-            seen: vec![0; words],
-            again: vec![0; words],
-            out_of_range: 0,
-            rows: 0,
+            ..IdCounts::default()
         }
     }
 
@@ -51,36 +50,49 @@ impl IdCounts {
             self.out_of_range += 1;
             return;
         }
-        let (w, b) = ((id / 64) as usize, 1u64 << (id % 64));
-        if self.seen[w] & b != 0 {
-            self.again[w] |= b;
+        if !self.seen.insert(id) {
+            self.again.insert(id);
         }
-        self.seen[w] |= b;
     }
 
     /// Whether `id` is present.
     pub fn contains(&self, id: u64) -> bool {
-        id < self.run_count && self.seen[(id / 64) as usize] & (1 << (id % 64)) != 0
+        self.seen.contains(id)
     }
 
     /// Whether `id` occurs more than once.
     pub fn duplicated(&self, id: u64) -> bool {
-        id < self.run_count && self.again[(id / 64) as usize] & (1 << (id % 64)) != 0
+        self.again.contains(id)
     }
 
     /// Distinct ids present.
     pub fn distinct(&self) -> u64 {
-        self.seen.iter().map(|w| w.count_ones() as u64).sum()
+        self.seen.len()
     }
 
-    /// Ids present more than once, ascending.
-    pub fn duplicates(&self) -> impl Iterator<Item = u64> + '_ {
-        (0..self.run_count).filter(|&id| self.duplicated(id))
+    /// Distinct ids present more than once.
+    pub fn duplicate_count(&self) -> u64 {
+        self.again.len()
     }
 
-    /// Ids missing, ascending.
-    pub fn missing(&self) -> impl Iterator<Item = u64> + '_ {
-        (0..self.run_count).filter(|&id| !self.contains(id))
+    /// Ids present more than once, as maximal runs, ascending.
+    pub fn duplicates(&self) -> impl Iterator<Item = Range<u64>> + '_ {
+        self.again.ranges()
+    }
+
+    /// Ids of `0..run_count` missing, as maximal runs, ascending.
+    pub fn missing(&self) -> impl Iterator<Item = Range<u64>> + '_ {
+        self.seen.gaps(self.run_count)
+    }
+
+    /// The distinct ids present.
+    pub fn seen(&self) -> &IdSet {
+        &self.seen
+    }
+
+    /// The distinct ids present, without the counts.
+    pub fn into_seen(self) -> IdSet {
+        self.seen
     }
 }
 
@@ -267,7 +279,12 @@ mod tests {
         assert_eq!(c.distinct(), 3);
         assert!(c.duplicated(5));
         assert_eq!(c.out_of_range, 1);
-        assert_eq!(c.duplicates().collect::<Vec<_>>(), vec![5]);
-        assert_eq!(c.missing().count(), 127);
+        assert_eq!(c.duplicates().collect::<Vec<_>>(), vec![5..6]);
+        assert_eq!(c.duplicate_count(), 1);
+        assert_eq!(
+            c.missing().collect::<Vec<_>>(),
+            vec![1..5, 6..129],
+            "127 ids missing"
+        );
     }
 }

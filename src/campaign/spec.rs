@@ -58,8 +58,9 @@ const SNAP_WINDOWS_PATH: &str = "run.snap_windows_s";
 /// Grids with at most this many points have every point's scene built during validation.
 pub const GRID_BUILD_LIMIT: u64 = 200_000;
 
-/// Most runs one campaign may hold (the ids to do are kept in memory).
-pub const MAX_RUNS: u64 = 100_000_000;
+/// Most runs one campaign may hold: 10⁹, the largest campaign whose memory was measured (flat,
+/// the ids to do are streamed, see [`super::idset`]); the bound keeps absurd specs out.
+pub const MAX_RUNS: u64 = 1_000_000_000;
 
 /// Most values one axis may have.
 pub const MAX_AXIS_VALUES: u64 = 1_000_000;

@@ -3,6 +3,7 @@
 //! exactly once.
 
 use std::collections::BTreeMap;
+use std::ops::Range;
 use std::path::Path;
 
 use super::meta;
@@ -134,31 +135,41 @@ impl StatusReport {
     }
 }
 
-/// Groups ascending ids into inclusive ranges; keeps the first `keep`, counts them all.
-pub fn ranges(ids: impl IntoIterator<Item = u64>, keep: usize) -> (Vec<(u64, u64)>, u64) {
-    let mut out: Vec<(u64, u64)> = Vec::new();
+/// Maximal runs of ids (ascending, disjoint, non-adjacent) as inclusive ranges: the first
+/// `keep`, and how many there are in all.
+pub fn ranges(runs: impl IntoIterator<Item = Range<u64>>, keep: usize) -> (Vec<(u64, u64)>, u64) {
+    let mut out = Vec::new();
     let mut count = 0u64;
-    let mut current: Option<(u64, u64)> = None;
-    for id in ids {
-        match &mut current {
-            Some((_, hi)) if *hi + 1 == id => *hi = id,
-            _ => {
-                if let Some(r) = current.take()
-                    && out.len() < keep
-                {
-                    out.push(r);
-                }
-                count += 1;
-                current = Some((id, id));
-            }
+    for r in runs.into_iter().filter(|r| !r.is_empty()) {
+        if out.len() < keep {
+            out.push((r.start, r.end - 1));
         }
-    }
-    if let Some(r) = current
-        && out.len() < keep
-    {
-        out.push(r);
+        count += 1;
     }
     (out, count)
+}
+
+/// The shards `K` of `0..n` holding at least one of the `missing` ids (whole shards covered by
+/// a run of `n` or more ids at once, so the cost is per run of missing ids, at most `n` per run).
+fn shards_hit(missing: impl Iterator<Item = Range<u64>>, n: u64) -> Vec<u64> {
+    let mut hit = vec![false; n as usize];
+    let mut left = n;
+    for r in missing {
+        if r.end - r.start >= n {
+            return (0..n).collect();
+        }
+        for id in r {
+            let k = (id % n) as usize;
+            if !hit[k] {
+                hit[k] = true;
+                left -= 1;
+            }
+        }
+        if left == 0 {
+            break;
+        }
+    }
+    (0..n).filter(|&k| hit[k as usize]).collect()
 }
 
 /// `12-40, 99`; at most `max` of the `total` ranges, then `… (N more ranges)`.
@@ -202,7 +213,7 @@ pub fn status(dir: &Path) -> Result<StatusReport, Error> {
     }
     let done = scan.ids.distinct();
     let (duplicate_ranges, duplicate_range_count) = ranges(scan.ids.duplicates(), MAX_RANGES);
-    let duplicates = scan.ids.duplicates().count() as u64;
+    let duplicates = scan.ids.duplicate_count();
     let (missing_ranges, missing_range_count) = ranges(scan.ids.missing(), MAX_RANGES);
     let mut counts: Vec<u64> = scan
         .files
@@ -216,14 +227,7 @@ pub fn status(dir: &Path) -> Result<StatusReport, Error> {
     counts.dedup();
     let incomplete_shards = counts
         .into_iter()
-        .map(|n| {
-            let mut hit = vec![false; n as usize];
-            for id in scan.ids.missing() {
-                hit[(id % n) as usize] = true;
-            }
-            let ks: Vec<u64> = (0..n).filter(|&k| hit[k as usize]).collect();
-            (n, ks)
-        })
+        .map(|n| (n, shards_hit(scan.ids.missing(), n)))
         .filter(|(_, ks)| !ks.is_empty())
         .collect();
     Ok(StatusReport {
@@ -252,13 +256,21 @@ mod tests {
 
     #[test]
     fn range_formatting() {
-        let (r, n) = ranges([1, 2, 3, 7, 9, 10], 10);
+        let (r, n) = ranges([1..4, 7..8, 9..11], 10);
         assert_eq!(r, vec![(1, 3), (7, 7), (9, 10)]);
         assert_eq!(n, 3);
         assert_eq!(format_ranges(&r, n, 20), "1-3, 7, 9-10");
         assert_eq!(format_ranges(&r, n, 1), "1-3, … (2 more ranges)");
-        let (r, n) = ranges([1, 5, 9], 2);
+        let (r, n) = ranges([1..2, 5..6, 9..10], 2);
         assert_eq!((r.len(), n), (2, 3));
         assert_eq!(format_ranges(&r, n, 20), "1, 5, … (1 more ranges)");
+    }
+
+    #[test]
+    fn shards_with_missing_ids() {
+        assert_eq!(shards_hit([3..4, 9..10].into_iter(), 4), vec![1, 3]);
+        assert_eq!(shards_hit([5..9].into_iter(), 4), vec![0, 1, 2, 3]);
+        assert_eq!(shards_hit([0..2, 4..5].into_iter(), 4), vec![0, 1]);
+        assert!(shards_hit(std::iter::empty(), 3).is_empty());
     }
 }
