@@ -346,7 +346,7 @@ mod tests {
         assert!(s.contains(u64::MAX));
         assert_eq!(s.next_absent(u64::MAX - 1), u64::MAX);
         assert_eq!(s.ranges().count(), 1);
-        assert!(s.gaps(100).eq([0..100]));
+        assert_eq!(s.gaps(100).collect::<Vec<_>>(), vec![0..100]);
     }
 
     #[test]

@@ -269,7 +269,7 @@ mod tests {
     #[test]
     fn shards_with_missing_ids() {
         assert_eq!(shards_hit([3..4, 9..10].into_iter(), 4), vec![1, 3]);
-        assert_eq!(shards_hit([5..9].into_iter(), 4), vec![0, 1, 2, 3]);
+        assert_eq!(shards_hit(std::iter::once(5..9), 4), vec![0, 1, 2, 3]);
         assert_eq!(shards_hit([0..2, 4..5].into_iter(), 4), vec![0, 1]);
         assert!(shards_hit(std::iter::empty(), 3).is_empty());
     }
