@@ -78,10 +78,10 @@ if [[ "$mode" == "--huge" ]]; then
     pid=$!
     if (( secs > 0 )); then
       # Wait `secs` (less if the program ends first: a refused spec), then Ctrl-C it.
-      for ((i = 0; i < secs * 10; i++)); do
+      for ((i = 0; i < secs; i++)); do
         read -r _ _ state _ 2>/dev/null < "/proc/$pid/stat" || break
         [[ "$state" =~ ^[RSD]$ ]] || break
-        sleep 0.1
+        sleep 1
       done
       child=$(awk '{print $1}' "/proc/$pid/task/$pid/children" 2>/dev/null || true)
       [[ -n "$child" ]] && kill -INT "$child" 2>/dev/null || true
