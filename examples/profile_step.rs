@@ -1,6 +1,7 @@
 //! Steps the aerobraking tether from periapse (every node in the atmosphere) for profiling:
-//! `profile_step [one-pass|converged|fixed-point|implicit] [segments] [steps] [air|vacuum] [repetitions]`
-//! (`fixed-point`: the converged mode with `integrator.solver = "fixed-point"`), e.g. under
+//! `profile_step [one-pass|converged|newton|implicit] [segments] [steps] [air|vacuum] [repetitions]`
+//! (`converged`: the converged mode with its default fixed-point solver; `newton`: with
+//! `integrator.solver = "newton"`), e.g. under
 //! `valgrind --tool=callgrind target/release/examples/profile_step converged 48 200 air`.
 use aerotether::forces::drag::{Aero, NoAero};
 use aerotether::forces::gravity::Gravity;
@@ -52,8 +53,8 @@ fn main() {
     let air = args.get(4).map(String::as_str).unwrap_or("air") == "air";
     let reps: u32 = args.get(5).map(|s| s.parse().unwrap()).unwrap_or(1);
     let (mode, solver) = match mode {
-        "fixed-point" => ("converged", "\"fixed-point\""),
-        m => (m, "\"newton\""),
+        "newton" => ("converged", "\"newton\""),
+        m => (m, "\"fixed-point\""),
     };
     let mode_toml = format!("\"{mode}\"");
     let mut over = vec![

@@ -6,6 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::campaign::spec::deserialize_at;
 use crate::error::SpecError;
 use crate::stepper::config::IntegratorSpec;
 
@@ -483,8 +484,20 @@ fn campaign_given(text: &str) -> Option<SpecError> {
 impl SceneSpec {
     /// Parses a scene from TOML text. Unknown keys and wrong types are errors naming the key.
     pub fn from_toml_str(text: &str) -> Result<Self, SpecError> {
-        let spec: SceneSpec = toml::from_str(text)
-            .map_err(|e| campaign_given(text).unwrap_or_else(|| SpecError::parse(e.to_string())))?;
+        let spec: SceneSpec = toml::from_str(text).map_err(|e| {
+            campaign_given(text).unwrap_or_else(|| {
+                // Valid TOML of the wrong shape: name the key path, the value and what is
+                // allowed (issue 16, class 7), as for a campaign file; a syntax error keeps
+                // TOML's line and column.
+                match toml::from_str::<toml::Value>(text) {
+                    Ok(v) => match deserialize_at::<SceneSpec>("", &v) {
+                        Err(located) => located,
+                        Ok(_) => SpecError::parse(e.to_string()),
+                    },
+                    Err(_) => SpecError::parse(e.to_string()),
+                }
+            })
+        })?;
         spec.validate()?;
         Ok(spec)
     }
