@@ -41,6 +41,9 @@ base = "paper_aerobraking.toml"
 [set]
 "run.duration_s" = 10.0
 "integrator.mode" = "one-pass"
+# The paper scene's 1 % accuracy target would refine every run (several runs per row):
+# these are the cheap runs whose count is under test.
+"integrator.accuracy" = 0.0
 
 [monte_carlo]
 samples = $1
