@@ -20,8 +20,11 @@
 //!
 //! Correctors (NUMERICS §2): [`Corrector::OnePass`] evaluates the elastic and gravity forces
 //! once, at the predictor, and iterates only drag (Hulbert–Chung explicit);
-//! [`Corrector::Converged`] iterates every force to the tolerance. `M_corr` is the 3×3 per-node
-//! block `m_i I + c_v k_i|V_i|(I + ê êᵀ)` of NUMERICS §3, inverted in closed form.
+//! [`Corrector::Converged`] iterates every force to the tolerance, by the fixed-point update
+//! above (`integrator.solver = "fixed-point"`, the default) or by modified Newton on the
+//! block-tridiagonal tangent (`"newton"`, `Midpoint::newton`; same equations and test).
+//! `M_corr` is the 3×3 per-node block `m_i I + c_v k_i|V_i|(I + ê êᵀ)` of NUMERICS §3,
+//! inverted in closed form.
 
 use nalgebra::Matrix3;
 
