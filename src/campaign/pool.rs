@@ -8,8 +8,6 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use rayon::prelude::*;
-
 use crate::error::Error;
 use crate::stepper::Workspace;
 
@@ -69,31 +67,15 @@ impl WorkerPool {
         P: Fn(u64, String) -> T + Sync,
         E: Fn(T) -> bool + Sync,
     {
-        self.pool.install(|| {
-            ids.par_iter().for_each_init(Workspace::new, |ws, &id| {
-                if stop.load(Ordering::Relaxed) {
-                    return;
-                }
-                let item = match catch_unwind(AssertUnwindSafe(|| job(id, ws))) {
-                    Ok(item) => item,
-                    Err(payload) => {
-                        *ws = Workspace::new();
-                        on_panic(id, panic_message(payload.as_ref()))
-                    }
-                };
-                if !emit(item) {
-                    stop.store(true, Ordering::SeqCst);
-                }
-            });
-        });
+        self.run_stream(ids.iter().copied(), stop, job, on_panic, emit);
     }
 }
 
 impl WorkerPool {
-    /// Like [`WorkerPool::run`], for ids pulled one at a time from `ids` (a campaign's ids to
-    /// do, never listed): each worker takes the next id when it is free, with one
-    /// [`Workspace`] for all its jobs. No id is taken once `stop` is set, so a stop leaves the
-    /// rest of `ids` untouched.
+    /// [`WorkerPool::run`] for ids pulled one at a time from `ids` (a campaign's ids to do,
+    /// never listed): each worker takes the next id when it is free, with one [`Workspace`]
+    /// for all its jobs. No id is taken once `stop` is set, so a stop leaves the rest of `ids`
+    /// untouched.
     pub fn run_stream<I, T, J, P, E>(&self, ids: I, stop: &AtomicBool, job: J, on_panic: P, emit: E)
     where
         I: Iterator<Item = u64> + Send,
