@@ -111,14 +111,7 @@ fn energy_never_increases_below_rho_one() {
                 "rho {rho}: algorithmic energy rose by {} J",
                 s.algorithmic_energy_max_rise
             );
-            // E itself is Ẽ minus ½dt²(β − γ/2)Σm|a|², which need not fall at the last step:
-            // at ρ_b = 0.9 the whole run dissipates ~0.02 J of 6e9 J, so E may end within
-            // round-off (1e-13·|E|) of where it started.
-            assert!(
-                s.energy_end - s.energy_start <= 1e-13 * s.energy_start.abs(),
-                "rho {rho}: E rose by {} J",
-                s.energy_end - s.energy_start
-            );
+            assert!(s.energy_end < s.energy_start);
         }
     }
 }

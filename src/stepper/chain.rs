@@ -44,6 +44,24 @@ impl BlockChain {
         }
     }
 
+    /// Sets the coupling of element `e` (nodes `e → e + 1`) to the block `k`: adds `k` to both
+    /// nodes' diagonal blocks and sets `−k` off the diagonal (a force `k·(Δx_{e+1} − Δx_e)`
+    /// on node `e` and its opposite on `e + 1`); `None` uncouples the element (a slack one).
+    pub fn set_element(&mut self, e: usize, k: Option<Matrix3<f64>>) {
+        match k {
+            Some(k) => {
+                self.diag[e] += k;
+                self.diag[e + 1] += k;
+                self.upper[e] = -k;
+                self.lower[e] = -k;
+            }
+            None => {
+                self.upper[e] = Matrix3::zeros();
+                self.lower[e] = Matrix3::zeros();
+            }
+        }
+    }
+
     /// Factorises the assembled blocks in place (block-Thomas forward elimination). Returns
     /// false when a pivot block is singular.
     pub fn factor(&mut self) -> bool {

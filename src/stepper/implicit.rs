@@ -313,8 +313,7 @@ impl<G: Gravity, A: Aero> Implicit<'_, G, A> {
                 tether.damped_dissipative_step_stress(st.strain[e], eps1, 0.5 - af, inv_dt);
             sc.visc[e] = visc;
             if stress == 0.0 && slope == 0.0 {
-                sc.tangent.upper[e] = Matrix3::zeros();
-                sc.tangent.lower[e] = Matrix3::zeros();
+                sc.tangent.set_element(e, None);
                 continue;
             }
             let dg = sc.d0[e] + one_af * dd;
@@ -325,11 +324,7 @@ impl<G: Gravity, A: Aero> Implicit<'_, G, A> {
             // symmetric through slack); Δx depends on a_{n+1} through β dt².
             let k =
                 a_l * (stress * one_af * Matrix3::identity() + (slope / l2) * dg * d1.transpose());
-            let kk = c2 * k;
-            sc.tangent.diag[e] += kk;
-            sc.tangent.diag[e + 1] += kk;
-            sc.tangent.upper[e] = -kk;
-            sc.tangent.lower[e] = -kk;
+            sc.tangent.set_element(e, Some(c2 * k));
         }
         if A::ACTIVE {
             inside = model

@@ -405,19 +405,11 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
             t.diag[i] = d;
         }
         for e in 0..n - 1 {
-            let (eps0, eps1) = (st.strain[e], sc.eps1[e]);
-            let (mut stress, mut slope) = tether.step_stress_and_slope(eps0, eps1);
-            if tether.viscosity > 0.0 && stress > 0.0 {
-                stress = tether.damped_stress(stress, eps0, eps1, inv_dt);
-                if stress > 0.0 && eps1 > 0.0 {
-                    slope += tether.viscosity * inv_dt;
-                } else if stress <= 0.0 {
-                    slope = 0.0;
-                }
-            }
+            // θ = 0: the converged mode's energy-conserving step stress (with Kelvin–Voigt).
+            let (stress, slope, _) =
+                tether.damped_dissipative_step_stress(st.strain[e], sc.eps1[e], 0.0, inv_dt);
             if stress == 0.0 && slope == 0.0 {
-                t.upper[e] = Matrix3::zeros();
-                t.lower[e] = Matrix3::zeros();
+                t.set_element(e, None);
                 continue;
             }
             let dd = sc.dx[e + 1] - sc.dx[e];
@@ -425,10 +417,7 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
             let dm = sc.d0[e] + 0.5 * dd;
             let k = (u.c2 * a_l)
                 * ((0.5 * stress) * Matrix3::identity() + (slope / l2) * dm * d1.transpose());
-            t.diag[e] += k;
-            t.diag[e + 1] += k;
-            t.upper[e] = -k;
-            t.lower[e] = -k;
+            t.set_element(e, Some(k));
         }
     }
 }
