@@ -28,6 +28,9 @@ pub struct BlockChain {
     dinv: Vec<Matrix3<f64>>,
     /// `L_i D'_{i−1}⁻¹` of the factorisation (n − 1).
     lfac: Vec<Matrix3<f64>>,
+    /// Whether any element couples two nodes (false: the matrix is block-diagonal and a solve
+    /// is one 3×3 product per node).
+    coupled: bool,
 }
 
 impl BlockChain {
@@ -44,12 +47,19 @@ impl BlockChain {
         }
     }
 
+    /// Starts a new assembly: every element uncoupled until [`BlockChain::set_element`] sets
+    /// it (the diagonal blocks are the caller's to set).
+    pub fn begin(&mut self) {
+        self.coupled = false;
+    }
+
     /// Sets the coupling of element `e` (nodes `e → e + 1`) to the block `k`: adds `k` to both
     /// nodes' diagonal blocks and sets `−k` off the diagonal (a force `k·(Δx_{e+1} − Δx_e)`
     /// on node `e` and its opposite on `e + 1`); `None` uncouples the element (a slack one).
     pub fn set_element(&mut self, e: usize, k: Option<Matrix3<f64>>) {
         match k {
             Some(k) => {
+                self.coupled = true;
                 self.diag[e] += k;
                 self.diag[e + 1] += k;
                 self.upper[e] = -k;
@@ -66,6 +76,15 @@ impl BlockChain {
     /// false when a pivot block is singular.
     pub fn factor(&mut self) -> bool {
         let n = self.diag.len();
+        if !self.coupled {
+            for (inv, d) in self.dinv.iter_mut().zip(&self.diag) {
+                match d.try_inverse() {
+                    Some(i) => *inv = i,
+                    None => return false,
+                }
+            }
+            return true;
+        }
         match self.diag[0].try_inverse() {
             Some(inv) => self.dinv[0] = inv,
             None => return false,
@@ -86,6 +105,12 @@ impl BlockChain {
     /// overwritten by the forward-eliminated right-hand side.
     pub fn solve(&self, rhs: &mut [V3], delta: &mut [V3]) {
         let n = self.diag.len();
+        if !self.coupled {
+            for ((d, r), inv) in delta[..n].iter_mut().zip(&rhs[..n]).zip(&self.dinv) {
+                *d = inv * r;
+            }
+            return;
+        }
         for i in 1..n {
             let r = rhs[i] - self.lfac[i - 1] * rhs[i - 1];
             rhs[i] = r;
