@@ -208,3 +208,63 @@ fn issue17_newton_converges_above_the_fixed_point_limit() {
         newton.algorithmic_energy_max_rise
     );
 }
+
+/// Where the block-diagonal (fixed-point) update converges in two passes, the Newton solver
+/// takes it: on the 96-segment tether in vacuum its steps are the fixed-point iteration's bit
+/// for bit and it builds no tangent. In the air the same tether needs the full tangent
+/// (the fixed-point iteration takes ~11 passes there), and the solver builds it.
+#[test]
+fn issue17_newton_runs_the_fixed_point_update_where_two_passes_suffice() {
+    for (air, diagonal) in [(false, true), (true, false)] {
+        let scene = aerobraking("96", air);
+        let GravityChoice::J2(g) = &scene.gravity else {
+            panic!("the aerobraking scene uses J2")
+        };
+        let (identical, tangents) = match &scene.drag {
+            Some(d) => same_run(
+                &scene,
+                midpoint_for(&scene, g, d),
+                midpoint_for(&scene, g, d),
+                300,
+            ),
+            None => {
+                let a = &aerotether::forces::drag::NoAero;
+                same_run(
+                    &scene,
+                    midpoint_for(&scene, g, a),
+                    midpoint_for(&scene, g, a),
+                    300,
+                )
+            }
+        };
+        eprintln!("N = 96, air {air}: identical {identical}, tangents {tangents}");
+        assert_eq!(identical, diagonal, "air {air}");
+        assert_eq!(tangents == 0, diagonal, "air {air}: {tangents} tangents");
+    }
+}
+
+/// Runs `steps` steps with each solver from the scene's start: whether every position and
+/// velocity is bit-identical at the end, and the Newton solver's tangents.
+fn same_run<G, A>(
+    scene: &Scene,
+    mut fixed: aerotether::stepper::Midpoint<'_, G, A>,
+    mut newton: aerotether::stepper::Midpoint<'_, G, A>,
+    steps: usize,
+) -> (bool, u64)
+where
+    G: aerotether::forces::gravity::Gravity,
+    A: aerotether::forces::drag::Aero,
+{
+    fixed.convergence.solver = CorrectorSolver::FixedPoint;
+    newton.convergence.solver = CorrectorSolver::Newton;
+    let (mut wf, mut wn) = (Workspace::new(), Workspace::new());
+    fixed.init(&mut wf, &scene.x0, &scene.v0);
+    newton.init(&mut wn, &scene.x0, &scene.v0);
+    let mut tangents = 0u64;
+    for _ in 0..steps {
+        fixed.step(&mut wf).expect("fixed-point step");
+        tangents += newton.step(&mut wn).expect("newton step").tangents as u64;
+    }
+    let identical = wf.state.x == wn.state.x && wf.state.v == wn.state.v;
+    (identical, tangents)
+}

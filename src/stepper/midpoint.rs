@@ -68,6 +68,12 @@ pub struct Scratch {
     tangent_dt: f64,
     /// The last step needed more than two passes on kept factors.
     slow_last: bool,
+    /// Steps the Newton corrector runs on the full tangent before it tries the block-diagonal
+    /// one again (0: try it at the next step).
+    full_steps_left: u32,
+    /// Steps between two tries of the block-diagonal start: doubled after each failed try, up
+    /// to [`DIAGONAL_PROBE_MAX`], back to [`DIAGONAL_PROBE_MIN`] after a success.
+    probe_interval: u32,
 }
 
 impl Scratch {
@@ -100,6 +106,8 @@ impl Scratch {
         self.tangent.resize(nodes);
         self.tangent_dt = 0.0;
         self.slow_last = false;
+        self.full_steps_left = 0;
+        self.probe_interval = DIAGONAL_PROBE_MIN;
     }
 
     /// Marks the drag samples for clearing and drops the kept Newton factors (after the run
@@ -108,6 +116,8 @@ impl Scratch {
         self.drag_live = true;
         self.tangent_dt = 0.0;
         self.slow_last = false;
+        self.full_steps_left = 0;
+        self.probe_interval = DIAGONAL_PROBE_MIN;
     }
 }
 
@@ -296,13 +306,21 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
     /// updates `a ← a + S⁻¹R` with the block-tridiagonal tangent
     /// `S = (1 − α_m)M + β dt²·K_el + ½γ dt·C_drag` ([`Midpoint::assemble_tangent`]).
     ///
-    /// The factors are kept across passes and steps (modified Newton) and rebuilt at the
-    /// current iterate when a pass contracts the change by less than [`REFACTOR_RATIO`], at
-    /// the start of a step when the last one needed more than two passes on kept factors, when
-    /// the step size changed, or after a restored state. The iteration starts from
+    /// A step first tries the tangent's block diagonal `(1 − α_m)M + ½γ dt·C_drag`, whose
+    /// update is exactly the fixed-point iteration's (same predictor, same loop, same test):
+    /// where that converges in [`DIAGONAL_PASSES`] passes (a tether whose elastic coupling is
+    /// weak at this step) no solve is worth its cost and the step is the fixed-point step, bit
+    /// for bit. If it has not converged by then, the rest of the step and the next
+    /// [`DIAGONAL_PROBE_MIN`] steps (doubling after each further failure, up to
+    /// [`DIAGONAL_PROBE_MAX`]) run on the full tangent.
+    ///
+    /// Full-tangent factors are kept across passes and steps (modified Newton) and rebuilt at
+    /// the current iterate when a pass contracts the change by less than [`REFACTOR_RATIO`], at
+    /// the start of a step when the last one needed more than two full passes on kept factors,
+    /// when the step size changed, or after a restored state. A full-tangent step starts from
     /// `a⁽⁰⁾ = a_n` with the consistent increment `Δx(a_n) = dt·v_n + ½dt²a_n` (the
-    /// fixed-point iteration's first pass is at `dt·v_n`). Returns (passes, tangents built,
-    /// nodes in the atmosphere at the last pass).
+    /// fixed-point predictor is `dt·v_n`). Returns (passes, tangents built, nodes in the
+    /// atmosphere at the last pass).
     // Node loops index several buffers in step; indices read clearer than zips.
     #[allow(clippy::needless_range_loop)]
     fn newton(
@@ -315,17 +333,52 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
         let masses = self.model.masses;
         let n = masses.len();
         let conv = &self.convergence;
-        for i in 0..n {
-            sc.dx[i] = u.dt * st.v[i] + u.c1 * st.a[i] + u.c2 * sc.a1[i];
-            sc.v1[i] = st.v[i] + u.c3 * st.a[i] + u.c4 * sc.a1[i];
+        // Block-diagonal passes (the fixed-point iteration, from its predictor) while they
+        // converge in two; else the full tangent from the consistent start.
+        let mut diagonal = sc.full_steps_left == 0;
+        sc.full_steps_left = sc.full_steps_left.saturating_sub(1);
+        if !diagonal {
+            for i in 0..n {
+                sc.dx[i] = u.dt * st.v[i] + u.c1 * st.a[i] + u.c2 * sc.a1[i];
+                sc.v1[i] = st.v[i] + u.c3 * st.a[i] + u.c4 * sc.a1[i];
+            }
         }
         let mut passes = 0u32;
         let mut tangents = 0u32;
         let mut last_change = f64::INFINITY;
         let mut refactor = sc.tangent_dt != u.dt || sc.slow_last;
+        let mut diagonal_passes = 0u32;
         loop {
             passes += 1;
             let inside = self.pass_forces(st, sc, inv_dt, false);
+            if diagonal {
+                let (v, a, f, dr) = (&st.v, &st.a, &sc.f, &sc.drag);
+                let (a1, dx, v1) = (&mut sc.a1, &mut sc.dx, &mut sc.v1);
+                let (change2, norm2) = if A::ACTIVE && inside > 0 {
+                    correct::<true>(u, masses, v, a, f, dr, a1, dx, v1)
+                } else {
+                    correct::<false>(u, masses, v, a, f, dr, a1, dx, v1)
+                };
+                if !(change2.is_finite() && norm2.is_finite()) {
+                    return Err(StepFailure::NonFinite);
+                }
+                let scale = norm2.sqrt().max(conv.position_floor);
+                let change = change2.sqrt();
+                // The fixed-point iteration's own test (the first change holds the predictor's
+                // rigid-body error, so no contraction is read from it).
+                if change <= conv.tolerance * scale {
+                    sc.probe_interval = DIAGONAL_PROBE_MIN;
+                    return Ok((passes, tangents, inside));
+                }
+                if passes >= DIAGONAL_PASSES {
+                    // Too slow: the rest of this step and the next ones on the full tangent.
+                    diagonal = false;
+                    diagonal_passes = passes;
+                    sc.full_steps_left = sc.probe_interval;
+                    sc.probe_interval = (2 * sc.probe_interval).min(DIAGONAL_PROBE_MAX);
+                }
+                continue;
+            }
             for i in 0..n {
                 sc.rhs[i] = sc.f[i] - masses[i] * (u.one_am * sc.a1[i] + u.am * st.a[i]);
             }
@@ -357,7 +410,7 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
             let scale = norm2.sqrt().max(conv.position_floor);
             let change = change2.sqrt();
             if change <= conv.tolerance * scale {
-                sc.slow_last = passes > 2 && tangents == 0;
+                sc.slow_last = passes - diagonal_passes > 2 && tangents == 0;
                 return Ok((passes, tangents, inside));
             }
             if passes >= conv.max_iterations {
@@ -393,6 +446,7 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
         let l2 = tether.element_length * tether.element_length;
         let t = &mut sc.tangent;
         let kv = 0.5 * u.c4;
+        t.begin();
         for i in 0..n {
             let mut d = (u.one_am * masses[i]) * Matrix3::identity();
             if A::ACTIVE && sc.drag_live {
@@ -421,6 +475,18 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
         }
     }
 }
+
+/// Passes the Newton corrector gives the block-diagonal (fixed-point) update before it turns
+/// to the full tangent for the rest of the step: two is the least any converged step takes.
+pub const DIAGONAL_PASSES: u32 = 2;
+
+/// Steps on the full tangent after the first block-diagonal start that was too slow, before
+/// the next one is tried; each further failure doubles the wait (a failed try costs about one
+/// pass: ~3 % at this interval, ~0.2 % at the longest).
+pub const DIAGONAL_PROBE_MIN: u32 = 32;
+
+/// The longest wait between two tries of the block-diagonal start [steps].
+pub const DIAGONAL_PROBE_MAX: u32 = 512;
 
 /// A kept Newton tangent is rebuilt when a pass shrinks the change of `Δx` by less than this
 /// factor (the contraction a fresh tangent gives on a smooth step is far below it).
