@@ -14,7 +14,8 @@ Reads the runs of a campaign (``DIR/runs/*.parquet``, see ``analysis.io.read_run
     ``DIR/pareto.parquet``    the designs on either front: their parameters, tether mass,
                               |Δapoapse| (median, min, max over the numerical settings),
                               mass benefit, survival peak (and its error estimate), stress,
-                              allowable stress, margin of safety, and which front they are on
+                              allowable stress, the strain judged against (``survival_limit``),
+                              margin of safety, and which front they are on
 
 Columns used: ``status``, ``tether_mass_kg``, ``delta_apoapse_m``, the survival peak
 (``peak_strain_exit_{Wmax}s``, the longest snap-load window, found by the regex
@@ -28,12 +29,18 @@ Null and NaN are both missing.
 
 Rules:
 
-- a run survives when its status is ``ok`` and stress < strength / safety factor, with
-  stress = E · max(peak, 0).  With ``{peak}_error_est`` (err, as stress E · err) a run passes
-  when stress + err < allowable, fails when stress − err ≥ allowable, and is *undecided*
-  in between (peak ± error straddles the limit).  A missing peak, or a window the run did
-  not reach (``exit_{W}s_complete`` false) whose lower bound is below the limit, is
-  undecided too;
+- a run is judged by ``quantities.survival_verdicts``, the rule of ``analysis.report``
+  too, but against tensile strength / safety factor instead of campaign.json
+  ``strain_limit``: the limit is the strain ``survival_limit`` = allowable / E, with
+  allowable = strength / safety factor and E = the peak's stress column / peak where that
+  column exists, else ``youngs_modulus_pa`` (or ``--youngs-modulus``).  With ``{peak}_error_est`` (err; 0 where null) a run passes when
+  peak + err < allowable / E (stress + E · err < allowable), fails when
+  peak − err ≥ allowable / E and is *undecided* in between (peak ± error straddles
+  strength / SF); a run not ``ok`` is ``run_failed``.  A missing peak, or a window the run
+  did not reach (``exit_{W}s_complete`` false) whose lower bound is below the limit, is
+  undecided too.  The stress written is E · max(peak, 0).  With the defaults (3.5 GPa,
+  SF 1, 124 GPa) the limit is the strain 0.0282, below the report's default 0.03: a peak
+  ± error between the two limits is judged differently by the two, by design;
 - a *design* is a set of physical parameter values (``analysis.quantities.design_keys``:
   periapse, length, diameter, masses, … and the varied non-numerical columns); its runs
   differ only in the numerical settings ``segments``, ``rho_b`` (and ``mode``, ``dt``).
@@ -110,7 +117,9 @@ def classify(
     safety_factor: float = DEFAULT_SAFETY_FACTOR,
 ) -> tuple[pl.DataFrame, str]:
     """Runs with the survival columns ``survival_peak``, ``survival_peak_error_est``,
-    ``stress_pa``, ``allowable_stress_pa`` and ``verdict``; returns also the peak column."""
+    ``stress_pa``, ``allowable_stress_pa``, ``survival_limit`` (allowable / E, the strain
+    judged against) and ``verdict`` (``quantities.survival_verdicts`` against
+    ``survival_limit``); returns also the peak column."""
     if safety_factor <= 0:
         raise ValueError("the safety factor must be positive")
     runs = qn.nan_to_null(runs)
@@ -139,18 +148,15 @@ def classify(
     strength_pa = (runs.get_column("tensile_strength_pa").cast(pl.Float64).fill_null(strength).to_numpy()
                    if "tensile_strength_pa" in runs.columns else np.full(n, strength))
     allowable = strength_pa / safety_factor
-    ok = ((runs.get_column("status").cast(pl.Utf8) == "ok").fill_null(False).to_numpy()
-          if "status" in runs.columns else np.ones(n, bool))
-    w = qn.window_of(peak)
-    flag = qn.window_complete(w) if w is not None else None
-    incomplete = (runs.get_column(flag).cast(pl.Boolean).eq(False).fill_null(False).to_numpy()
-                  if flag and flag in runs.columns else np.zeros(n, bool))
-    verdict = qn.classify_runs(stress, allowable, err=np.abs(err) * e_mod, ok=ok, incomplete=incomplete)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        limit = allowable / e_mod
+    verdict = qn.survival_verdicts(runs, limit, peak)
     return runs.with_columns(
         pl.Series("survival_peak", value).fill_nan(None),
         pl.Series("survival_peak_error_est", np.abs(err)),
         pl.Series("stress_pa", stress).fill_nan(None),
         pl.Series("allowable_stress_pa", allowable),
+        pl.Series("survival_limit", limit),
         pl.Series("verdict", verdict.astype(str)),
     ), peak
 
@@ -172,6 +178,7 @@ def aggregate_designs(classified: pl.DataFrame, keys: list[str]) -> pl.DataFrame
         pl.col("survival_peak_error_est").max(),
         pl.col("stress_pa").max(),
         pl.col("allowable_stress_pa").min(),
+        pl.col("survival_limit").min(),
         (pl.col("allowable_stress_pa") / pl.col("stress_pa") - 1.0).min().alias("margin_of_safety"),
     ]
     for s in qn.NUMERICAL_SETTINGS:
@@ -182,6 +189,24 @@ def aggregate_designs(classified: pl.DataFrame, keys: list[str]) -> pl.DataFrame
     designs = classified.group_by(keys, maintain_order=True).agg(aggs)
     verdicts = [qn.design_verdict(v) for v in designs.get_column("verdict").to_list()]
     return designs.with_columns(pl.Series("verdict", verdicts, dtype=pl.Utf8)).sort([MASS, *keys])
+
+
+def verdict_rule(designs: pl.DataFrame, peak: str, safety_factor: float, has_error: bool = True) -> str:
+    """The rule of the verdicts, for the printed counts: the peak ± its estimate
+    (``has_error``) against tensile strength / safety factor, with the allowable stress
+    and the strain it is (one value, or the range over the designs)."""
+
+    def values(col: str, fmt: str) -> str:
+        s = designs.get_column(col).drop_nulls() if col in designs.columns else pl.Series([], dtype=pl.Float64)
+        if s.len() == 0:
+            return "?"
+        lo, hi = s.min(), s.max()
+        return format(lo, fmt) if lo == hi else f"{lo:{fmt}}–{hi:{fmt}}"
+
+    err = f" ± {qn.error_column(peak)}" if has_error else " (no error estimate: err = 0)"
+    return (f"{peak}{err} against tensile strength / safety factor "
+            f"(SF {safety_factor:g}: {values('allowable_stress_pa', '.4g')} Pa, strain "
+            f"{values('survival_limit', '.4g')}; not campaign.json strain_limit)")
 
 
 def fronts(designs: pl.DataFrame) -> pl.DataFrame:
@@ -218,7 +243,8 @@ def front_table(designs: pl.DataFrame, peak: str, keys: list[str]) -> pl.DataFra
     """The designs on either front, for ``pareto.parquet``."""
     cols = [*keys, "settings", MASS, ABS_DELTA, "abs_delta_apoapse_min_m", "abs_delta_apoapse_max_m"]
     cols += [BENEFIT] if BENEFIT in designs.columns else []
-    cols += ["survival_peak", "survival_peak_error_est", "stress_pa", "allowable_stress_pa", "margin_of_safety"]
+    cols += ["survival_peak", "survival_peak_error_est", "stress_pa", "allowable_stress_pa", "survival_limit",
+             "margin_of_safety"]
     cols += [c for c in designs.columns if c.endswith("_values")]
     cols += ["on_mass_front", "on_benefit_front"]
     out = designs.filter(pl.col("on_mass_front") | pl.col("on_benefit_front")).select(cols)
@@ -253,7 +279,7 @@ def plot_pareto(designs: pl.DataFrame, peak: str, path: Path, safety_factor: flo
     und = v == "undecided"
     if und.any():
         ax.plot(mass[und], gain[und], "D", mfc="none", color="tab:orange", ms=7,
-                label=f"undecided: peak ± error straddles the limit ({und.sum()})")
+                label=f"undecided: peak ± error straddles strength / SF ({und.sum()})")
     if on_mass.any():
         ax.vlines(mass[on_mass], lo[on_mass], hi[on_mass], color="tab:red", alpha=0.5, linewidth=3,
                   label="min–max over segments, ρ_b")
@@ -306,8 +332,11 @@ def run(
     table.write_parquet(pq_path)
     png = plot_pareto(designs, peak, directory / "plots" / "pareto.png", safety_factor)
     if not quiet:
-        counts = dict(designs.group_by("verdict").len().iter_rows())
-        print(f"designs: {designs.height} {counts}; on the front: {int(table.get_column('on_mass_front').sum())}")
+        verdicts = designs.get_column("verdict").to_list()
+        counts = ", ".join(f"{v} {verdicts.count(v)}" for v in qn.DESIGN_VERDICTS)
+        rule = verdict_rule(designs, peak, safety_factor, qn.error_column(peak) in runs.columns)
+        print(f"survival verdicts, {rule}: designs {designs.height}: "
+              f"{counts}; on the front: {int(table.get_column('on_mass_front').sum())}")
         print(png)
         print(pq_path)
     return png, pq_path

@@ -2,7 +2,7 @@
 
 No command of its own; used as::
 
-    from analysis.quantities import snap_windows, survival_peak_column, design_keys, classify_runs
+    from analysis.quantities import snap_windows, survival_peak_column, design_keys, survival_verdicts
 
 Columns it knows about:
 
@@ -33,7 +33,11 @@ Rules:
 - ``design_verdict``: a design passes only if every run of it (every numerical
   setting) passes; otherwise, in this order, ``fail`` (some run fails),
   ``run_failed`` (some run is not ok), ``undecided`` (some run undecided or without a
-  value).
+  value);
+- ``survival_verdicts``: ``classify_runs`` of a run table's survival peak ± its
+  ``{peak}_error_est`` against a strain limit, the one rule of ``analysis.report`` and
+  ``analysis.pareto``; they differ only in the limit they pass (the report: campaign.json
+  ``strain_limit``; the Pareto front: tensile strength / safety factor / E).
 """
 
 from __future__ import annotations
@@ -230,6 +234,51 @@ def classify_runs(
     return out
 
 
+def survival_verdicts(runs: pl.DataFrame, limit, column: str | None = None) -> np.ndarray:
+    """Per-run verdict (``RUN_VERDICTS``) of a run table's survival peak against a strain
+    limit: the one rule behind the survival verdicts of ``analysis.report`` and of
+    ``analysis.pareto``, which differ only in the ``limit`` they pass (the report:
+    campaign.json ``strain_limit``; the Pareto front: allowable stress / E, i.e. tensile
+    strength / safety factor / Young's modulus, per run).
+
+    ``column`` is the value judged (default ``survival_peak_column``: the longest window
+    peak, else the in-pass peak), ``limit`` a strain, one number or one per run.  With
+    err = |``{column}_error_est``|:
+
+    - pass when value + err < limit, fail when value − err ≥ limit, **undecided** in
+      between: value ± err straddles the limit (or touches it from below);
+    - a null or NaN estimate, or no ``{column}_error_est`` column, is err = 0: the run is
+      judged on its value alone;
+    - a null or NaN value is ``no_value`` (its design is undecided);
+    - a window the run did not reach (``exit_{W}s_complete`` false; a null flag counts as
+      complete) holds a lower bound: fail when value − err ≥ limit, else undecided;
+    - a run whose ``status`` is not ``ok`` (null included) is ``run_failed`` whatever its
+      value; without a ``status`` column every run is ok;
+    - ``{column}_spread`` (chaotic spread over the periapse replicas) and ``accuracy_met``
+      (accuracy target met, or capped) are not used: the estimate is the error bar
+      whether the target was met or not.
+
+    A design's verdict is ``design_verdict`` over the verdicts of its runs.  Every run is
+    ``no_value`` when the table has no such column.
+    """
+    runs = nan_to_null(runs)
+    n = runs.height
+    column = column or survival_peak_column(runs.columns)
+    if column is None or column not in runs.columns:
+        return np.full(n, "no_value", dtype=object)
+    value = runs.get_column(column).cast(pl.Float64).fill_null(np.nan).to_numpy()
+    err_col = error_column(column)
+    err = (runs.get_column(err_col).cast(pl.Float64).fill_null(0.0).to_numpy()
+           if err_col in runs.columns else None)
+    ok = ((runs.get_column("status").cast(pl.Utf8) == "ok").fill_null(False).to_numpy()
+          if "status" in runs.columns else None)
+    w = window_of(column)
+    flag = window_complete(w) if w is not None else None
+    incomplete = (runs.get_column(flag).cast(pl.Boolean).eq(False).fill_null(False).to_numpy()
+                  if flag is not None and flag in runs.columns else None)
+    return classify_runs(value, limit, err=err, ok=ok, incomplete=incomplete)
+
+
 def design_verdict(verdicts: Iterable[str]) -> str:
     """One design's verdict from its runs' verdicts (one per numerical setting)."""
     vs = set(verdicts)
@@ -263,6 +312,7 @@ __all__ = [
     "spread_column",
     "survival_peak_column",
     "survival_strain_columns",
+    "survival_verdicts",
     "varied_settings",
     "window_complete",
     "window_masked",

@@ -65,10 +65,12 @@ numerical setting (``segments``, ``rho_b``, …) say that they show discretisati
 exceedance table (quantity, rule, exceeded, runs, masked, p̂, 95 % CI), the survival
 verdicts, the accuracy of the rows and every figure with its caption.
 
-- *Survival verdicts*: every run judged by ``quantities.classify_runs`` on the survival
-  peak ± ``{peak}_error_est`` (pass / undecided / fail / run_failed / no_value), every
-  physical design (``quantities.design_keys``, never segments / ρ_b / dt) by
-  ``quantities.design_verdict`` over all its numerical settings; counts of both, the
+- *Survival verdicts*: every run judged by ``quantities.survival_verdicts`` on the survival
+  peak ± ``{peak}_error_est`` against ``strain_limit`` (pass / undecided / fail /
+  run_failed / no_value; ``analysis.pareto`` applies the same rule against strength /
+  safety factor instead), every physical design (``quantities.design_keys``, never
+  segments / ρ_b / dt) by ``quantities.design_verdict`` over all its numerical settings;
+  counts of both (also printed, unless ``--quiet``), the
   lightest passing design and the lightest tether passing at every periapse, with its
   largest peak, largest estimate, discretisation spread (max − min over the settings) and
   the settings it was checked at, and how many lighter designs are undecided;
@@ -331,25 +333,12 @@ def key_outputs(columns) -> list[str]:
 
 
 def run_verdicts(runs: pl.DataFrame, meta: dict) -> pl.DataFrame:
-    """All runs with ``verdict`` (``quantities.classify_runs`` of the survival peak ± its
-    ``{peak}_error_est`` against the strain limit; an incomplete window is a lower bound),
-    or ``no_value`` for every run when the table has no survival peak."""
+    """All runs with ``verdict``: ``quantities.survival_verdicts`` of the survival peak ±
+    its ``{peak}_error_est`` against the campaign's ``strain_limit`` (the rule is stated
+    there; an incomplete window is a lower bound, a run not ok is ``run_failed``), or
+    ``no_value`` for every run when the table has no survival peak."""
     runs = qn.nan_to_null(runs)
-    n = runs.height
-    column = qn.survival_peak_column(runs.columns)
-    if column is None:
-        return runs.with_columns(pl.lit("no_value").alias("verdict"))
-    value = runs.get_column(column).cast(pl.Float64).fill_null(np.nan).to_numpy()
-    err_col = qn.error_column(column)
-    err = (runs.get_column(err_col).cast(pl.Float64).fill_null(0.0).to_numpy()
-           if err_col in runs.columns else None)
-    ok = ((runs.get_column("status").cast(pl.Utf8) == "ok").fill_null(False).to_numpy()
-          if "status" in runs.columns else np.ones(n, bool))
-    w = qn.window_of(column)
-    flag = qn.window_complete(w) if w is not None else None
-    incomplete = (runs.get_column(flag).cast(pl.Boolean).eq(False).fill_null(False).to_numpy()
-                  if flag in runs.columns else None)
-    verdict = qn.classify_runs(value, strain_limit(meta), err=err, ok=ok, incomplete=incomplete)
+    verdict = qn.survival_verdicts(runs, strain_limit(meta))
     return runs.with_columns(pl.Series("verdict", verdict.astype(str), dtype=pl.Utf8))
 
 
@@ -401,6 +390,21 @@ def design_table(runs: pl.DataFrame, meta: dict, every: tuple[str, ...] = ()) ->
     return designs.with_columns(pl.Series("verdict", verdicts, dtype=pl.Utf8)).sort(
         ["tether_mass_kg", *keys], nulls_last=True
     )
+
+
+def verdict_summary(runs: pl.DataFrame, meta: dict) -> str:
+    """One line for the console: the rule of the survival verdicts (survival peak ± its
+    estimate against the strain limit) and the design counts of ``design_table``."""
+    column = qn.survival_peak_column(runs.columns)
+    if column is None:
+        return "survival verdicts: none (no survival peak in this table)"
+    err_col = qn.error_column(column)
+    err = f" ± {err_col}" if err_col in runs.columns else " (no error estimate: err = 0)"
+    designs = design_table(runs, meta)
+    counts = verdict_counts(designs.get_column("verdict").to_list()) if designs.height else {}
+    text = ", ".join(f"{v} {counts.get(v, 0)}" for v in qn.DESIGN_VERDICTS)
+    return (f"survival verdicts, {column}{err} against the strain limit {strain_limit(meta):g} "
+            f"(campaign.json strain_limit): designs {designs.height}: {text}")
 
 
 def verdict_counts(values) -> dict[str, int]:
@@ -1064,7 +1068,7 @@ def verdict_section(runs: pl.DataFrame, meta: dict, units: dict) -> list[str]:
     keys = [c for c in all_keys if judged.get_column(c).drop_nulls().n_unique() > 1] or all_keys
     settings = qn.varied_settings(judged)
     lines.append(
-        f"Each run is judged on `{column}` against the strain limit {limit:g}"
+        f"Each run is judged on `{column}` against the strain limit {limit:g} (campaign.json `strain_limit`)"
         + (f" with its error estimate `{err_col}`" if has_err else " (no error estimate in this table: err = 0)")
         + ": pass when peak + err < limit, fail when peak − err ≥ limit, **undecided** in between "
         "(the error bar straddles the limit, or the window is incomplete and its lower bound is "
@@ -1072,7 +1076,9 @@ def verdict_section(runs: pl.DataFrame, meta: dict, units: dict) -> list[str]:
         f"({', '.join(f'`{k}`' for k in all_keys) or 'none'}), never the numerical settings"
         + (f" ({', '.join(f'`{c}`' for c in settings)} vary here: discretisation uncertainty)" if settings else "")
         + "; it passes only if every one of its runs passes, fails if any fails, else it is undecided "
-        "(or `run_failed`)."
+        "(or `run_failed`). `analysis.pareto` applies the same rule (`quantities.survival_verdicts`) "
+        "against tensile strength / safety factor (as a strain: ÷ E) instead of `strain_limit`, so "
+        "its counts differ where a peak ± its error lies between the two limits."
     )
     lines.append("")
     by_run = verdict_counts(judged.get_column("verdict").to_list())
@@ -1219,6 +1225,7 @@ def make_report(directory, out=None, quiet: bool = True) -> list[Path]:
     index = write_index(out, directory, runs, meta, written, units)
     if not quiet:
         print(index)
+        print(verdict_summary(runs, meta))
     return paths
 
 

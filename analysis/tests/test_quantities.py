@@ -68,3 +68,21 @@ def test_design_verdict():
     assert qn.design_verdict(["pass", "run_failed", "undecided"]) == "run_failed"
     assert qn.design_verdict(["pass", "undecided"]) == "undecided"
     assert qn.design_verdict(["pass", "no_value"]) == "undecided"
+
+
+def test_survival_verdicts_of_a_table():
+    df = pl.DataFrame({
+        "status": ["ok", "ok", "ok", "ok", "ok", "diverged", None, "ok"],
+        "peak_strain_exit_300s": [0.010, 0.029, 0.029, float("nan"), 0.020, 0.010, 0.010, 0.035],
+        "peak_strain_exit_300s_error_est": [0.001, 0.002, None, 0.0, 0.0, 0.0, 0.0, 0.001],
+        "exit_300s_complete": [True, True, True, True, False, True, True, None],
+        "peak_strain_exit_300s_spread": [1.0] * 8,  # not used
+        "accuracy_met": [False] * 8,  # not used
+    })
+    v = qn.survival_verdicts(df, 0.03)
+    # straddles; null estimate = 0; NaN value; incomplete window below the limit; not ok; null status
+    assert list(v) == ["pass", "undecided", "pass", "no_value", "undecided", "run_failed", "run_failed", "fail"]
+    # one limit per run, and an explicit column
+    assert list(qn.survival_verdicts(df, [0.02] * 8)[:3]) == ["pass", "fail", "fail"]
+    assert list(qn.survival_verdicts(df.drop("peak_strain_exit_300s_error_est"), 0.03)[:2]) == ["pass", "pass"]
+    assert list(qn.survival_verdicts(df.drop("peak_strain_exit_300s"), 0.03)) == ["no_value"] * 8
