@@ -63,8 +63,10 @@ pub enum CorrectorSolver {
     #[default]
     FixedPoint,
     /// Modified Newton on the block-tridiagonal tangent of the elastic and drag forces
-    /// ([`super::midpoint`], `Midpoint::newton`): 2–4 passes per step whatever Ω, but each
-    /// pass adds a block-tridiagonal solve (`docs/stepper.md`, "Newton corrector").
+    /// ([`super::midpoint`], `Midpoint::newton`): 2–4 passes per step whatever Ω; a step
+    /// first tries the tangent's block diagonal, which is the fixed-point update, and keeps it
+    /// where that converges in two passes (then the step is the fixed-point step); otherwise
+    /// each pass adds a block-tridiagonal solve (`docs/stepper.md`, "Newton corrector").
     Newton,
 }
 
