@@ -28,8 +28,8 @@ pub struct BlockChain {
     dinv: Vec<Matrix3<f64>>,
     /// `L_i D'_{i−1}⁻¹` of the factorisation (n − 1).
     lfac: Vec<Matrix3<f64>>,
-    /// Whether any element couples two nodes (false: the matrix is block-diagonal and a solve
-    /// is one 3×3 product per node).
+    /// Whether any off-diagonal block was non-zero at the last factorisation (false: the
+    /// matrix is block-diagonal and a solve is one 3×3 product per node).
     coupled: bool,
 }
 
@@ -47,19 +47,12 @@ impl BlockChain {
         }
     }
 
-    /// Starts a new assembly: every element uncoupled until [`BlockChain::set_element`] sets
-    /// it (the diagonal blocks are the caller's to set).
-    pub fn begin(&mut self) {
-        self.coupled = false;
-    }
-
     /// Sets the coupling of element `e` (nodes `e → e + 1`) to the block `k`: adds `k` to both
     /// nodes' diagonal blocks and sets `−k` off the diagonal (a force `k·(Δx_{e+1} − Δx_e)`
     /// on node `e` and its opposite on `e + 1`); `None` uncouples the element (a slack one).
     pub fn set_element(&mut self, e: usize, k: Option<Matrix3<f64>>) {
         match k {
             Some(k) => {
-                self.coupled = true;
                 self.diag[e] += k;
                 self.diag[e + 1] += k;
                 self.upper[e] = -k;
@@ -76,6 +69,8 @@ impl BlockChain {
     /// false when a pivot block is singular.
     pub fn factor(&mut self) -> bool {
         let n = self.diag.len();
+        let z = Matrix3::zeros();
+        self.coupled = self.upper.iter().chain(&self.lower).any(|b| *b != z);
         if !self.coupled {
             for (inv, d) in self.dinv.iter_mut().zip(&self.diag) {
                 match d.try_inverse() {
@@ -176,5 +171,33 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Every element slack: the factors and the solve take the block-diagonal path, whose
+    /// answer is each node's own 3×3 solve; one element set again couples the chain.
+    #[test]
+    fn an_uncoupled_chain_is_solved_block_by_block() {
+        let n = 4;
+        let mut c = BlockChain::default();
+        c.resize(n);
+        for i in 0..n {
+            c.diag[i] = Matrix3::new(4.0, 1.0, 0.0, 1.0, 3.0, 0.5, 0.0, 0.5, 2.0) * (i + 1) as f64;
+        }
+        for e in 0..n - 1 {
+            c.set_element(e, None);
+        }
+        assert!(c.factor());
+        assert!(!c.coupled);
+        let rhs: Vec<V3> = (0..n).map(|i| V3::new(1.0, -2.0, 0.5 * i as f64)).collect();
+        let mut r = rhs.clone();
+        let mut delta = vec![V3::zeros(); n];
+        c.solve(&mut r, &mut delta);
+        for i in 0..n {
+            let back = c.diag[i] * delta[i];
+            assert!((back - rhs[i]).norm() < 1e-14, "node {i}");
+        }
+        c.set_element(1, Some(Matrix3::identity()));
+        assert!(c.factor());
+        assert!(c.coupled);
     }
 }

@@ -294,7 +294,6 @@ impl<G: Gravity, A: Aero> Implicit<'_, G, A> {
             sc.vm[i] = one_af * sc.v1[i] + af * st.v[i];
         }
         // Forces and tangent blocks.
-        sc.tangent.begin();
         for i in 0..n {
             let m = masses[i];
             sc.f[i] = -m * model.gravity.gradient(&sc.xm[i]);

@@ -446,7 +446,6 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
         let l2 = tether.element_length * tether.element_length;
         let t = &mut sc.tangent;
         let kv = 0.5 * u.c4;
-        t.begin();
         for i in 0..n {
             let mut d = (u.one_am * masses[i]) * Matrix3::identity();
             if A::ACTIVE && sc.drag_live {
