@@ -214,6 +214,32 @@ fn correct<const DRAG: bool>(
     (diff2, norm2)
 }
 
+/// One fixed-point update (Eq. 6–7 with the block drag mass, [`correct`]) from the forces of
+/// the pass in `sc.f`: the change of `Δx` and the scale of the convergence test
+/// `change ≤ tol·scale` (Eq. 8 as a norm). Shared by the fixed-point loop and the Newton
+/// corrector's block-diagonal passes, so that those are the fixed-point step bit for bit.
+#[inline(always)]
+fn fixed_point_update<A: Aero>(
+    u: &Update,
+    masses: &[f64],
+    st: &State,
+    sc: &mut Scratch,
+    inside: usize,
+    floor: f64,
+) -> Result<(f64, f64), StepFailure> {
+    let (v, a, f, dr) = (&st.v, &st.a, &sc.f, &sc.drag);
+    let (a1, dx, v1) = (&mut sc.a1, &mut sc.dx, &mut sc.v1);
+    let (diff2, norm2) = if A::ACTIVE && inside > 0 {
+        correct::<true>(u, masses, v, a, f, dr, a1, dx, v1)
+    } else {
+        correct::<false>(u, masses, v, a, f, dr, a1, dx, v1)
+    };
+    if !(diff2.is_finite() && norm2.is_finite()) {
+        return Err(StepFailure::NonFinite);
+    }
+    Ok((diff2.sqrt(), norm2.sqrt().max(floor)))
+}
+
 /// The mid-point generalized-α scheme for one scene.
 #[derive(Debug, Clone, Copy)]
 pub struct Midpoint<'s, G: Gravity, A: Aero> {
@@ -352,23 +378,16 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
             passes += 1;
             let inside = self.pass_forces(st, sc, inv_dt, false);
             if diagonal {
-                let (v, a, f, dr) = (&st.v, &st.a, &sc.f, &sc.drag);
-                let (a1, dx, v1) = (&mut sc.a1, &mut sc.dx, &mut sc.v1);
-                let (change2, norm2) = if A::ACTIVE && inside > 0 {
-                    correct::<true>(u, masses, v, a, f, dr, a1, dx, v1)
-                } else {
-                    correct::<false>(u, masses, v, a, f, dr, a1, dx, v1)
-                };
-                if !(change2.is_finite() && norm2.is_finite()) {
-                    return Err(StepFailure::NonFinite);
-                }
-                let scale = norm2.sqrt().max(conv.position_floor);
-                let change = change2.sqrt();
-                // The fixed-point iteration's own test (the first change holds the predictor's
-                // rigid-body error, so no contraction is read from it).
+                let (change, scale) =
+                    fixed_point_update::<A>(u, masses, st, sc, inside, conv.position_floor)?;
                 if change <= conv.tolerance * scale {
                     sc.probe_interval = DIAGONAL_PROBE_MIN;
                     return Ok((passes, tangents, inside));
+                }
+                if passes >= conv.max_iterations {
+                    return Err(StepFailure::NotConverged {
+                        residual: change / scale,
+                    });
                 }
                 if passes >= DIAGONAL_PASSES {
                     // Too slow: the rest of this step and the next ones on the full tangent.
@@ -480,8 +499,8 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
 pub const DIAGONAL_PASSES: u32 = 2;
 
 /// Steps on the full tangent after the first block-diagonal start that was too slow, before
-/// the next one is tried; each further failure doubles the wait (a failed try costs about one
-/// pass: ~3 % at this interval, ~0.2 % at the longest).
+/// the next one is tried; each further failure doubles the wait (with a fixed 32-step wait
+/// the tries cost 2–3 % on a taut tether; doubling leaves one try per 512 steps there).
 pub const DIAGONAL_PROBE_MIN: u32 = 32;
 
 /// The longest wait between two tries of the block-diagonal start [steps].
@@ -574,23 +593,12 @@ impl<G: Gravity, A: Aero> Stepper for Midpoint<'_, G, A> {
             loop {
                 iterations += 1;
                 inside = self.pass_forces(st, sc, inv_dt, one_pass);
-
-                let (v, a, f, dr) = (&st.v, &st.a, &sc.f, &sc.drag);
-                let (a1, dx, v1) = (&mut sc.a1, &mut sc.dx, &mut sc.v1);
-                let (diff2, norm2) = if A::ACTIVE && inside > 0 {
-                    correct::<true>(&u, masses, v, a, f, dr, a1, dx, v1)
-                } else {
-                    correct::<false>(&u, masses, v, a, f, dr, a1, dx, v1)
-                };
-                if !(diff2.is_finite() && norm2.is_finite()) {
-                    return Err(StepFailure::NonFinite);
-                }
+                let (change, scale) =
+                    fixed_point_update::<A>(&u, masses, st, sc, inside, conv.position_floor)?;
                 // One pass without drag in play is the explicit scheme: a single evaluation.
                 if one_pass && inside == 0 {
                     break;
                 }
-                let scale = norm2.sqrt().max(conv.position_floor);
-                let change = diff2.sqrt();
                 if change <= conv.tolerance * scale {
                     break;
                 }
