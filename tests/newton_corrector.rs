@@ -268,3 +268,34 @@ where
     let identical = wf.state.x == wn.state.x && wf.state.v == wn.state.v;
     (identical, tangents)
 }
+
+/// A kept tangent that contracts too little is rebuilt at the current iterate; the change of
+/// the next pass is the error the old factors left, not a measure of the new ones, and must
+/// not trigger a second rebuild. On the 24-segment tether in air (about two slack transitions
+/// per step) the old rule rebuilt twice in 78 % of the first 600 steps (1.67 tangents per
+/// step); a step may still build twice when the fresh tangent itself contracts too little,
+/// which here is under 1 % of steps.
+#[test]
+fn issue17_a_rebuilt_tangent_is_judged_from_its_second_pass() {
+    let scene = aerobraking("24", true);
+    let GravityChoice::J2(g) = &scene.gravity else {
+        panic!("the aerobraking scene uses J2")
+    };
+    let d = scene.drag.as_ref().expect("the air scene has drag");
+    let mut newton = midpoint_for(&scene, g, d);
+    newton.convergence.solver = CorrectorSolver::Newton;
+    let mut ws = Workspace::new();
+    newton.init(&mut ws, &scene.x0, &scene.v0);
+    let (steps, mut tangents, mut twice) = (600u64, 0u64, 0u64);
+    for _ in 0..steps {
+        let t = newton.step(&mut ws).expect("newton step").tangents as u64;
+        tangents += t;
+        twice += u64::from(t >= 2);
+    }
+    eprintln!("24 segments, air: {tangents} tangents in {steps} steps, {twice} steps built twice");
+    assert!(
+        twice * 100 <= steps,
+        "{twice} of {steps} steps built two tangents or more"
+    );
+    assert!(tangents <= steps, "{tangents} tangents in {steps} steps");
+}

@@ -401,6 +401,8 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
             for i in 0..n {
                 sc.rhs[i] = sc.f[i] - masses[i] * (u.one_am * sc.a1[i] + u.am * st.a[i]);
             }
+            // Factors built at this pass: the change they give measures the old ones.
+            let fresh = refactor;
             if refactor {
                 self.assemble_tangent(st, sc, u, inv_dt);
                 tangents += 1;
@@ -439,8 +441,11 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
                 });
             }
             // A kept tangent that no longer contracts well (slack changed, the drag grew) is
-            // rebuilt at the current iterate: full Newton from there.
-            if change > REFACTOR_RATIO * last_change {
+            // rebuilt at the current iterate: full Newton from there. The first change after a
+            // rebuild is the error the old factors left, not a measure of the new ones, so it
+            // does not trigger another (issue 17: that second build was wasted, and cost up
+            // to 0.8 tangents per step on a slack tether in air).
+            if !fresh && change > REFACTOR_RATIO * last_change {
                 refactor = true;
             }
             last_change = change;
