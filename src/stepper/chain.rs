@@ -80,16 +80,23 @@ impl BlockChain {
             }
             return true;
         }
-        match self.diag[0].try_inverse() {
-            Some(inv) => self.dinv[0] = inv,
+        // Cut to length up front: the loops below run without bounds checks.
+        let (diag, dinv) = (&self.diag[..n], &mut self.dinv[..n]);
+        let (upper, lower, lfac) = (
+            &self.upper[..n - 1],
+            &self.lower[..n - 1],
+            &mut self.lfac[..n - 1],
+        );
+        match diag[0].try_inverse() {
+            Some(inv) => dinv[0] = inv,
             None => return false,
         }
         for i in 1..n {
-            let l = self.lower[i - 1] * self.dinv[i - 1];
-            self.lfac[i - 1] = l;
-            let d = self.diag[i] - l * self.upper[i - 1];
+            let l = lower[i - 1] * dinv[i - 1];
+            lfac[i - 1] = l;
+            let d = diag[i] - l * upper[i - 1];
             match d.try_inverse() {
-                Some(inv) => self.dinv[i] = inv,
+                Some(inv) => dinv[i] = inv,
                 None => return false,
             }
         }
@@ -106,13 +113,15 @@ impl BlockChain {
             }
             return;
         }
+        let (rhs, delta, dinv) = (&mut rhs[..n], &mut delta[..n], &self.dinv[..n]);
+        let (lfac, upper) = (&self.lfac[..n - 1], &self.upper[..n - 1]);
         for i in 1..n {
-            let r = rhs[i] - self.lfac[i - 1] * rhs[i - 1];
+            let r = rhs[i] - lfac[i - 1] * rhs[i - 1];
             rhs[i] = r;
         }
-        delta[n - 1] = self.dinv[n - 1] * rhs[n - 1];
+        delta[n - 1] = dinv[n - 1] * rhs[n - 1];
         for i in (0..n - 1).rev() {
-            delta[i] = self.dinv[i] * (rhs[i] - self.upper[i] * delta[i + 1]);
+            delta[i] = dinv[i] * (rhs[i] - upper[i] * delta[i + 1]);
         }
     }
 }

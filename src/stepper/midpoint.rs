@@ -240,6 +240,45 @@ fn fixed_point_update<A: Aero>(
     Ok((diff2.sqrt(), norm2.sqrt().max(floor)))
 }
 
+/// The Newton residual `R = F − M[(1 − α_m)a⁽ᵏ⁾ + α_m a_n]` of the iterate (Eq. 6) into
+/// `rhs`.
+#[inline(always)]
+fn residual(u: &Update, masses: &[f64], a: &[V3], f: &[V3], a1: &[V3], rhs: &mut [V3]) {
+    let n = masses.len();
+    let (a, f, a1, rhs) = (&a[..n], &f[..n], &a1[..n], &mut rhs[..n]);
+    for i in 0..n {
+        rhs[i] = f[i] - masses[i] * (u.one_am * a1[i] + u.am * a[i]);
+    }
+}
+
+/// One Newton update `a ← a + δ` and the increments and velocities of the new iterate
+/// (Eq. 1–2); returns `(‖β dt² δ‖², ‖Δx‖²)`, the change and scale of the stopping test.
+#[inline(always)]
+fn newton_update(
+    u: &Update,
+    v: &[V3],
+    a: &[V3],
+    delta: &[V3],
+    a1: &mut [V3],
+    dx: &mut [V3],
+    v1: &mut [V3],
+) -> (f64, f64) {
+    let n = delta.len();
+    let (v, a) = (&v[..n], &a[..n]);
+    let (a1, dx, v1) = (&mut a1[..n], &mut dx[..n], &mut v1[..n]);
+    let mut change2 = 0.0;
+    let mut norm2 = 0.0;
+    for i in 0..n {
+        let d = delta[i];
+        a1[i] += d;
+        change2 += (u.c2 * d).norm_squared();
+        dx[i] = u.dt * v[i] + u.c1 * a[i] + u.c2 * a1[i];
+        v1[i] = v[i] + u.c3 * a[i] + u.c4 * a1[i];
+        norm2 += dx[i].norm_squared();
+    }
+    (change2, norm2)
+}
+
 /// The mid-point generalized-α scheme for one scene.
 #[derive(Debug, Clone, Copy)]
 pub struct Midpoint<'s, G: Gravity, A: Aero> {
@@ -398,9 +437,7 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
                 }
                 continue;
             }
-            for i in 0..n {
-                sc.rhs[i] = sc.f[i] - masses[i] * (u.one_am * sc.a1[i] + u.am * st.a[i]);
-            }
+            residual(u, masses, &st.a, &sc.f, &sc.a1, &mut sc.rhs);
             // Factors built at this pass: the change they give measures the old ones.
             let fresh = refactor;
             if refactor {
@@ -414,16 +451,9 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
                 refactor = false;
             }
             sc.tangent.solve(&mut sc.rhs, &mut sc.delta);
-            let mut change2 = 0.0;
-            let mut norm2 = 0.0;
-            for i in 0..n {
-                let d = sc.delta[i];
-                sc.a1[i] += d;
-                change2 += (u.c2 * d).norm_squared();
-                sc.dx[i] = u.dt * st.v[i] + u.c1 * st.a[i] + u.c2 * sc.a1[i];
-                sc.v1[i] = st.v[i] + u.c3 * st.a[i] + u.c4 * sc.a1[i];
-                norm2 += sc.dx[i].norm_squared();
-            }
+            let (change2, norm2) = newton_update(
+                u, &st.v, &st.a, &sc.delta, &mut sc.a1, &mut sc.dx, &mut sc.v1,
+            );
             if !(change2.is_finite() && norm2.is_finite()) {
                 sc.tangent_dt = 0.0;
                 return Err(StepFailure::NonFinite);
@@ -470,28 +500,36 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
         let l2 = tether.element_length * tether.element_length;
         let t = &mut sc.tangent;
         let kv = 0.5 * u.c4;
+        // Cut to length up front: the loops run without bounds checks.
+        let (drag, diag) = (&sc.drag[..n], &mut t.diag[..n]);
+        let (eps0, eps1, d0, dx) = (
+            &st.strain[..n - 1],
+            &sc.eps1[..n - 1],
+            &sc.d0[..n - 1],
+            &sc.dx[..n],
+        );
         for i in 0..n {
             let mut d = (u.one_am * masses[i]) * Matrix3::identity();
             if A::ACTIVE && sc.drag_live {
-                let s = &sc.drag[i];
+                let s = &drag[i];
                 if s.damping > 0.0 {
                     d += (kv * s.damping)
                         * (Matrix3::identity() + s.direction * s.direction.transpose());
                 }
             }
-            t.diag[i] = d;
+            diag[i] = d;
         }
         for e in 0..n - 1 {
             // θ = 0: the converged mode's energy-conserving step stress (with Kelvin–Voigt).
             let (stress, slope, _) =
-                tether.damped_dissipative_step_stress(st.strain[e], sc.eps1[e], 0.0, inv_dt);
+                tether.damped_dissipative_step_stress(eps0[e], eps1[e], 0.0, inv_dt);
             if stress == 0.0 && slope == 0.0 {
                 t.set_element(e, None);
                 continue;
             }
-            let dd = sc.dx[e + 1] - sc.dx[e];
-            let d1 = sc.d0[e] + dd;
-            let dm = sc.d0[e] + 0.5 * dd;
+            let dd = dx[e + 1] - dx[e];
+            let d1 = d0[e] + dd;
+            let dm = d0[e] + 0.5 * dd;
             let k = (u.c2 * a_l)
                 * ((0.5 * stress) * Matrix3::identity() + (slope / l2) * dm * d1.transpose());
             t.set_element(e, Some(k));
@@ -518,14 +556,14 @@ pub const REFACTOR_RATIO: f64 = 0.01;
 /// Start-of-step element vectors and the predictor (Eq. 1–2).
 fn predict(st: &State, sc: &mut Scratch, dt: f64) {
     let n = st.x.len();
-    for e in 0..n - 1 {
-        sc.d0[e] = st.x[e + 1] - st.x[e];
+    for (d, w) in sc.d0[..n - 1].iter_mut().zip(st.x.windows(2)) {
+        *d = w[1] - w[0];
     }
-    for i in 0..n {
-        sc.dx[i] = dt * st.v[i];
-        sc.v1[i] = st.v[i];
-        sc.a1[i] = st.a[i];
+    for (dx, v) in sc.dx[..n].iter_mut().zip(&st.v) {
+        *dx = dt * v;
     }
+    sc.v1[..n].copy_from_slice(&st.v[..n]);
+    sc.a1[..n].copy_from_slice(&st.a[..n]);
 }
 
 impl<G: Gravity, A: Aero> Stepper for Midpoint<'_, G, A> {
