@@ -158,6 +158,19 @@ struct Update {
     drag_mass: DragMass,
 }
 
+impl Update {
+    /// The increment and velocity of an iterate with acceleration `a1` (Eq. 1–2):
+    /// `Δx = dt·v_n + dt²(½ − β)a_n + dt²β·a1`, `v = v_n + dt(1 − γ)a_n + dt·γ·a1`. The one
+    /// formula of the fixed-point update, the Newton update and Newton's consistent start.
+    #[inline(always)]
+    fn increments(&self, v: V3, a: V3, a1: V3) -> (V3, V3) {
+        (
+            self.dt * v + self.c1 * a + self.c2 * a1,
+            v + self.c3 * a + self.c4 * a1,
+        )
+    }
+}
+
 /// One corrector update on every node (residual form, NUMERICS §2–3): new accelerations,
 /// increments and velocities from the forces in `f`; returns `(‖ΔΔx‖², ‖Δx‖²)`.
 /// `DRAG` selects the loop that reads the drag damping blocks, so that a pass without drag in
@@ -180,7 +193,7 @@ fn correct<const DRAG: bool>(
     let n = masses.len();
     let (v, a, f, drag) = (&v[..n], &a[..n], &f[..n], &drag[..n]);
     let (a1, dx, v1) = (&mut a1[..n], &mut dx[..n], &mut v1[..n]);
-    let (dt, am, one_am) = (u.dt, u.am, u.one_am);
+    let (am, one_am) = (u.am, u.one_am);
     let mut diff2 = 0.0;
     let mut norm2 = 0.0;
     for i in 0..n {
@@ -205,11 +218,11 @@ fn correct<const DRAG: bool>(
             r * (1.0 / (one_am * m))
         };
         a1[i] += da;
-        let dx_new = dt * v[i] + u.c1 * a[i] + u.c2 * a1[i];
+        let (dx_new, v1_new) = u.increments(v[i], a[i], a1[i]);
         diff2 += (dx_new - dx[i]).norm_squared();
         norm2 += dx_new.norm_squared();
         dx[i] = dx_new;
-        v1[i] = v[i] + u.c3 * a[i] + u.c4 * a1[i];
+        v1[i] = v1_new;
     }
     (diff2, norm2)
 }
@@ -272,8 +285,7 @@ fn newton_update(
         let d = delta[i];
         a1[i] += d;
         change2 += (u.c2 * d).norm_squared();
-        dx[i] = u.dt * v[i] + u.c1 * a[i] + u.c2 * a1[i];
-        v1[i] = v[i] + u.c3 * a[i] + u.c4 * a1[i];
+        (dx[i], v1[i]) = u.increments(v[i], a[i], a1[i]);
         norm2 += dx[i].norm_squared();
     }
     (change2, norm2)
@@ -403,9 +415,10 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
         let mut diagonal = sc.full_steps_left == 0;
         sc.full_steps_left = sc.full_steps_left.saturating_sub(1);
         if !diagonal {
+            let (v, a, a1) = (&st.v[..n], &st.a[..n], &sc.a1[..n]);
+            let (dx, v1) = (&mut sc.dx[..n], &mut sc.v1[..n]);
             for i in 0..n {
-                sc.dx[i] = u.dt * st.v[i] + u.c1 * st.a[i] + u.c2 * sc.a1[i];
-                sc.v1[i] = st.v[i] + u.c3 * st.a[i] + u.c4 * sc.a1[i];
+                (dx[i], v1[i]) = u.increments(v[i], a[i], a1[i]);
             }
         }
         let mut passes = 0u32;
