@@ -74,7 +74,8 @@ pub fn cell(root: &toml::Value, path: &str, dtype: DType) -> Value {
     }
 }
 
-/// Column declaration of a parameter path, typed from its value in `sample`.
+/// Column declaration of a parameter path, typed from its value in `sample`; its unit from
+/// [`unit_of`] for a number, none for a string or a flag.
 pub fn column_spec(sample: &toml::Value, path: &str) -> ColumnSpec {
     let dtype = match get(sample, path) {
         Some(toml::Value::Integer(_)) => DType::U64,
@@ -82,10 +83,16 @@ pub fn column_spec(sample: &toml::Value, path: &str) -> ColumnSpec {
         Some(toml::Value::Boolean(_)) => DType::Bool,
         _ => DType::F64,
     };
+    // A string (a mode, a solver) or a flag is no quantity: no unit, not the "1" of a
+    // dimensionless number.
+    let unit = match dtype {
+        DType::Utf8 | DType::Bool => String::new(),
+        _ => unit_of(path),
+    };
     ColumnSpec::new(
         &column_name(path),
         dtype,
-        &unit_of(path),
+        &unit,
         &format!("scene parameter `{path}`"),
     )
 }
@@ -114,4 +121,31 @@ pub fn scene_row(
     specs.extend(super::schema::summary_specs_for(layout));
     row.extend(super::schema::summary_values(summary, layout));
     (specs, row)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A number takes the unit of its key's suffix ("1" without one); a string or a flag set
+    /// in a campaign (`integrator.solver`, `integrator.error_estimate`) has none, like the
+    /// core `mode` column, instead of the "1" of a dimensionless number.
+    #[test]
+    fn labels_and_flags_carry_no_unit() {
+        let sample: toml::Value = toml::from_str(
+            "[integrator]\nsolver = \"newton\"\nerror_estimate = true\naccuracy = 0.01\n\
+             [tether]\nlength_m = 2e5\nsegments = 6\n",
+        )
+        .unwrap();
+        for (path, dtype, unit) in [
+            ("integrator.solver", DType::Utf8, ""),
+            ("integrator.error_estimate", DType::Bool, ""),
+            ("integrator.accuracy", DType::F64, "1"),
+            ("tether.length_m", DType::F64, "m"),
+            ("tether.segments", DType::U64, "1"),
+        ] {
+            let c = column_spec(&sample, path);
+            assert_eq!((c.dtype, c.unit.as_str()), (dtype, unit), "{path}");
+        }
+    }
 }
