@@ -449,6 +449,15 @@ fn km(m: f64) -> String {
     format!("{:.4} km", m / 1e3)
 }
 
+/// [`km`], or "none" for a value the row does not have (NaN here, null in the table).
+fn km_or_none(m: f64) -> String {
+    if m.is_finite() {
+        km(m)
+    } else {
+        "none".to_string()
+    }
+}
+
 /// What the search of one grid point found (the row's results without its grid cells).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {
@@ -767,14 +776,25 @@ pub fn cli(a: &TargetArgs) -> Result<u8, Error> {
         for r in &rows {
             let params = outer::outer_label(&t.campaign, &r.cells);
             println!(
-                "  {:<40} {:<22} periapse {:>12} apoapse {:>14} corridor {:.4} .. {:.4} km benefit {:.1} kg runs {}",
+                "  {:<40} {:<22} periapse {:>12} apoapse {:>14} corridor {} benefit {} runs {}",
                 params,
                 r.status,
-                km(r.periapse_for_target_m),
-                km(r.apoapse_at_target_m),
-                r.corridor_low_m / 1e3,
-                r.corridor_high_m / 1e3,
-                r.mass_benefit_at_target_kg,
+                km_or_none(r.periapse_for_target_m),
+                km_or_none(r.apoapse_at_target_m),
+                if r.corridor_low_m.is_finite() && r.corridor_high_m.is_finite() {
+                    format!(
+                        "{:.4} .. {:.4} km",
+                        r.corridor_low_m / 1e3,
+                        r.corridor_high_m / 1e3
+                    )
+                } else {
+                    "none".to_string()
+                },
+                if r.mass_benefit_at_target_kg.is_finite() {
+                    format!("{:.1} kg", r.mass_benefit_at_target_kg)
+                } else {
+                    "none".to_string()
+                },
                 r.runs
             );
         }
