@@ -449,13 +449,35 @@ fn km(m: f64) -> String {
     format!("{:.4} km", m / 1e3)
 }
 
-/// [`km`], or "none" for a value the row does not have (NaN here, null in the table).
-fn km_or_none(m: f64) -> String {
-    if m.is_finite() {
-        km(m)
+/// `show(x)`, or "none" for a value the row does not have (NaN in the row, null in the table).
+fn or_none(x: f64, show: impl FnOnce(f64) -> String) -> String {
+    if x.is_finite() {
+        show(x)
     } else {
         "none".to_string()
     }
+}
+
+/// The console line of one target row (`aerotether target` without `--quiet`).
+fn summary_line(params: &str, r: &TargetRow) -> String {
+    // The corridor exists when both ends do, and then so does its width.
+    let corridor = or_none(r.corridor_width_m, |_| {
+        format!(
+            "{:.4} .. {:.4} km",
+            r.corridor_low_m / 1e3,
+            r.corridor_high_m / 1e3
+        )
+    });
+    format!(
+        "  {:<40} {:<22} periapse {:>12} apoapse {:>14} corridor {} benefit {} runs {}",
+        params,
+        r.status,
+        or_none(r.periapse_for_target_m, km),
+        or_none(r.apoapse_at_target_m, km),
+        corridor,
+        or_none(r.mass_benefit_at_target_kg, |b| format!("{b:.1} kg")),
+        r.runs
+    )
 }
 
 /// What the search of one grid point found (the row's results without its grid cells).
@@ -775,28 +797,7 @@ pub fn cli(a: &TargetArgs) -> Result<u8, Error> {
         );
         for r in &rows {
             let params = outer::outer_label(&t.campaign, &r.cells);
-            println!(
-                "  {:<40} {:<22} periapse {:>12} apoapse {:>14} corridor {} benefit {} runs {}",
-                params,
-                r.status,
-                km_or_none(r.periapse_for_target_m),
-                km_or_none(r.apoapse_at_target_m),
-                if r.corridor_low_m.is_finite() && r.corridor_high_m.is_finite() {
-                    format!(
-                        "{:.4} .. {:.4} km",
-                        r.corridor_low_m / 1e3,
-                        r.corridor_high_m / 1e3
-                    )
-                } else {
-                    "none".to_string()
-                },
-                if r.mass_benefit_at_target_kg.is_finite() {
-                    format!("{:.1} kg", r.mass_benefit_at_target_kg)
-                } else {
-                    "none".to_string()
-                },
-                r.runs
-            );
+            println!("{}", summary_line(&params, r));
         }
     }
     Ok(0)
@@ -805,6 +806,45 @@ pub fn cli(a: &TargetArgs) -> Result<u8, Error> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A row without a corridor, periapse or benefit prints "none" for each, never "NaN";
+    /// a found row prints its values.
+    #[test]
+    fn summary_line_prints_none_for_what_a_row_lacks() {
+        let mut r = TargetRow {
+            grid_index: 0,
+            cells: vec![],
+            periapse_for_target_m: f64::NAN,
+            apoapse_at_target_m: f64::NAN,
+            corridor_low_m: f64::NAN,
+            corridor_high_m: f64::NAN,
+            corridor_width_m: f64::NAN,
+            peak_stress_at_target_pa: f64::NAN,
+            stress_limit_pa: f64::NAN,
+            mass_benefit_at_target_kg: f64::NAN,
+            status: "unreachable".into(),
+            status_detail: String::new(),
+            runs: 2,
+        };
+        let line = summary_line("p", &r);
+        assert!(!line.contains("NaN"), "{line}");
+        for part in ["periapse         none", "corridor none", "benefit none"] {
+            assert!(line.contains(part), "{part:?} in {line}");
+        }
+        r.periapse_for_target_m = 191445.3125;
+        r.corridor_low_m = 191445.3125;
+        r.corridor_high_m = 191520.614624;
+        r.corridor_width_m = r.corridor_high_m - r.corridor_low_m;
+        r.mass_benefit_at_target_kg = -968.4;
+        let line = summary_line("p", &r);
+        for part in [
+            "191.4453 km",
+            "corridor 191.4453 .. 191.5206 km",
+            "benefit -968.4 kg",
+        ] {
+            assert!(line.contains(part), "{part:?} in {line}");
+        }
+    }
 
     fn params(target: f64, band: f64, periapse_tolerance: f64) -> TargetParams {
         TargetParams {
