@@ -22,7 +22,6 @@ says the row is chaotic, not that one of the two runs is wrong (``docs/accuracy.
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from pathlib import Path
 
@@ -41,14 +40,6 @@ DEFAULT_COLUMNS = (
     "slack_events",
 )
 
-
-
-def _quantile(values: list[float], q: float) -> float:
-    """Linear-interpolation quantile of a non-empty sorted list."""
-    pos = q * (len(values) - 1)
-    lo = math.floor(pos)
-    hi = min(lo + 1, len(values) - 1)
-    return values[lo] + (values[hi] - values[lo]) * (pos - lo)
 
 
 def _joined(a: pl.DataFrame, b: pl.DataFrame) -> pl.DataFrame:
@@ -94,41 +85,35 @@ def compare(a: pl.DataFrame, b: pl.DataFrame, columns=None, rtol: float = 1e-8) 
     for name in columns or DEFAULT_COLUMNS:
         if name not in a.columns or name not in b.columns:
             continue
-        pairs = [
-            (x, y)
-            for x, y in zip(ok[name].to_list(), ok[name + "__b"].to_list())
-            if x is not None and y is not None
-        ]
+        both = ok.filter(pl.col(name).is_not_null() & pl.col(name + "__b").is_not_null())
         if a.schema[name].is_integer():
             out["columns"][name] = {
                 "kind": "integer",
-                "n": len(pairs),
-                "identical": sum(1 for x, y in pairs if x == y),
+                "n": both.height,
+                "identical": int((both[name] == both[name + "__b"]).sum()),
             }
             continue
-        rel = []
-        for x, y in pairs:
-            scale = max(abs(x), abs(y))
-            rel.append(0.0 if scale == 0.0 else abs(y - x) / scale)
-        entry = {"kind": "float", "n": len(rel)}
-        if rel:
-            s = sorted(rel)
+        x, y = pl.col(name), pl.col(name + "__b")
+        scale = pl.max_horizontal(x.abs(), y.abs())
+        rel = both.select(
+            pl.when(scale == 0.0).then(0.0).otherwise((y - x).abs() / scale).alias("r")
+        )["r"]
+        entry = {"kind": "float", "n": rel.len()}
+        if rel.len():
             entry.update(
-                median=_quantile(s, 0.5),
-                p90=_quantile(s, 0.9),
-                max=s[-1],
-                within_rtol=sum(1 for r in rel if r <= rtol),
+                median=rel.quantile(0.5, interpolation="linear"),
+                p90=rel.quantile(0.9, interpolation="linear"),
+                max=rel.max(),
+                within_rtol=int((rel <= rtol).sum()),
             )
         est = name + "_error_est"
         if est in a.columns:
-            ratios = [
-                abs(y - x) / e
-                for x, y, e in zip(ok[name].to_list(), ok[name + "__b"].to_list(), ok[est].to_list())
-                if x is not None and y is not None and e is not None and e > 0.0
-            ]
-            entry["estimated"] = len(ratios)
-            entry["beyond_error_est"] = sum(1 for r in ratios if r > 1.0)
-            entry["max_over_error_est"] = max(ratios) if ratios else None
+            ratios = both.filter(pl.col(est) > 0.0).select(
+                ((y - x).abs() / pl.col(est)).alias("q")
+            )["q"]
+            entry["estimated"] = ratios.len()
+            entry["beyond_error_est"] = int((ratios > 1.0).sum())
+            entry["max_over_error_est"] = ratios.max() if ratios.len() else None
         out["columns"][name] = entry
     return out
 
