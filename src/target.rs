@@ -407,9 +407,14 @@ pub struct TargetRow {
 impl TargetRow {
     /// A row with nothing found.
     fn empty(t: &Target, g: u64, status: &str, detail: String) -> TargetRow {
+        TargetRow::nothing(g, t.campaign.axis_cells(g), status, detail)
+    }
+
+    /// A row of grid point `g` with `cells` and nothing found (every result NaN, 0 runs).
+    fn nothing(g: u64, cells: Vec<Value>, status: &str, detail: String) -> TargetRow {
         TargetRow {
             grid_index: g,
-            cells: t.campaign.axis_cells(g),
+            cells,
             periapse_for_target_m: f64::NAN,
             apoapse_at_target_m: f64::NAN,
             corridor_low_m: f64::NAN,
@@ -811,21 +816,8 @@ mod tests {
     /// a found row prints its values.
     #[test]
     fn summary_line_prints_none_for_what_a_row_lacks() {
-        let mut r = TargetRow {
-            grid_index: 0,
-            cells: vec![],
-            periapse_for_target_m: f64::NAN,
-            apoapse_at_target_m: f64::NAN,
-            corridor_low_m: f64::NAN,
-            corridor_high_m: f64::NAN,
-            corridor_width_m: f64::NAN,
-            peak_stress_at_target_pa: f64::NAN,
-            stress_limit_pa: f64::NAN,
-            mass_benefit_at_target_kg: f64::NAN,
-            status: "unreachable".into(),
-            status_detail: String::new(),
-            runs: 2,
-        };
+        let mut r = TargetRow::nothing(0, vec![], "unreachable", String::new());
+        r.runs = 2;
         let line = summary_line("p", &r);
         assert!(!line.contains("NaN"), "{line}");
         for part in ["periapse         none", "corridor none", "benefit none"] {
