@@ -5,7 +5,10 @@
 //! block-tridiagonal with 3×3 blocks: `S_ii = diag[i]`, `S_i,i+1 = upper[i]`,
 //! `S_i+1,i = lower[i]`. It is factorised by block-Thomas elimination,
 //! `D'_i = D_i − L_i D'_{i−1}⁻¹ U_{i−1}`, in O(N); the factors are kept so that one
-//! factorisation serves several right-hand sides (a modified Newton iteration).
+//! factorisation serves several right-hand sides (a modified Newton iteration). They are kept
+//! scaled by the pivots, `D'_i⁻¹L_i` and `D'_i⁻¹U_i`, so that each sweep of a solve carries one
+//! 3×3 product from node to node: `z_i = D'_i⁻¹r_i − (D'_i⁻¹L_i) z_{i−1}` forward,
+//! `δ_i = z_i − (D'_i⁻¹U_i) δ_{i+1}` back (the unscaled form chains two products back).
 //!
 //! Caveat: no pivoting across blocks. The tangents solved here are a positive mass block plus
 //! `β dt²` times the stiffness, diagonally dominant at every step the schemes take; a singular
@@ -26,8 +29,10 @@ pub struct BlockChain {
     pub lower: Vec<Matrix3<f64>>,
     /// `D'_i⁻¹` of the factorisation (n).
     dinv: Vec<Matrix3<f64>>,
-    /// `L_i D'_{i−1}⁻¹` of the factorisation (n − 1).
+    /// `D'_i⁻¹ L_i` of the factorisation, `L_i = S_i,i−1` (entry `i − 1`, n − 1).
     lfac: Vec<Matrix3<f64>>,
+    /// `D'_i⁻¹ U_i` of the factorisation, `U_i = S_i,i+1` (n − 1).
+    ufac: Vec<Matrix3<f64>>,
     /// Whether any off-diagonal block was non-zero at the last factorisation (false: the
     /// matrix is block-diagonal and a solve is one 3×3 product per node).
     coupled: bool,
@@ -41,7 +46,12 @@ impl BlockChain {
             b.clear();
             b.resize(nodes, z);
         }
-        for b in [&mut self.upper, &mut self.lower, &mut self.lfac] {
+        for b in [
+            &mut self.upper,
+            &mut self.lower,
+            &mut self.lfac,
+            &mut self.ufac,
+        ] {
             b.clear();
             b.resize(nodes.saturating_sub(1), z);
         }
@@ -82,29 +92,31 @@ impl BlockChain {
         }
         // Cut to length up front: the loops below run without bounds checks.
         let (diag, dinv) = (&self.diag[..n], &mut self.dinv[..n]);
-        let (upper, lower, lfac) = (
+        let (upper, lower, lfac, ufac) = (
             &self.upper[..n - 1],
             &self.lower[..n - 1],
             &mut self.lfac[..n - 1],
+            &mut self.ufac[..n - 1],
         );
         match diag[0].try_inverse() {
             Some(inv) => dinv[0] = inv,
             None => return false,
         }
         for i in 1..n {
-            let l = lower[i - 1] * dinv[i - 1];
-            lfac[i - 1] = l;
-            let d = diag[i] - l * upper[i - 1];
+            let u = dinv[i - 1] * upper[i - 1];
+            ufac[i - 1] = u;
+            let d = diag[i] - lower[i - 1] * u;
             match d.try_inverse() {
                 Some(inv) => dinv[i] = inv,
                 None => return false,
             }
+            lfac[i - 1] = dinv[i] * lower[i - 1];
         }
         true
     }
 
     /// Solves `S·delta = rhs` with the factors of the last [`BlockChain::factor`]; `rhs` is
-    /// overwritten by the forward-eliminated right-hand side.
+    /// overwritten by the forward sweep's `z`.
     pub fn solve(&self, rhs: &mut [V3], delta: &mut [V3]) {
         let n = self.diag.len();
         if !self.coupled {
@@ -114,14 +126,15 @@ impl BlockChain {
             return;
         }
         let (rhs, delta, dinv) = (&mut rhs[..n], &mut delta[..n], &self.dinv[..n]);
-        let (lfac, upper) = (&self.lfac[..n - 1], &self.upper[..n - 1]);
+        let (lfac, ufac) = (&self.lfac[..n - 1], &self.ufac[..n - 1]);
+        rhs[0] = dinv[0] * rhs[0];
         for i in 1..n {
-            let r = rhs[i] - lfac[i - 1] * rhs[i - 1];
-            rhs[i] = r;
+            let z = dinv[i] * rhs[i] - lfac[i - 1] * rhs[i - 1];
+            rhs[i] = z;
         }
-        delta[n - 1] = dinv[n - 1] * rhs[n - 1];
+        delta[n - 1] = rhs[n - 1];
         for i in (0..n - 1).rev() {
-            delta[i] = dinv[i] * (rhs[i] - upper[i] * delta[i + 1]);
+            delta[i] = rhs[i] - ufac[i] * delta[i + 1];
         }
     }
 }
