@@ -93,7 +93,13 @@ fn aerobraking(segments: &str, air: bool) -> Scene {
 /// size of that force's effect, orders of magnitude above this.
 #[test]
 fn issue17_newton_reaches_the_fixed_point_of_the_fixed_point_iteration() {
-    for (segments, air) in [("6", true), ("24", true), ("24", false), ("96", true)] {
+    for (segments, air) in [
+        ("6", true),
+        ("6", false),
+        ("24", true),
+        ("24", false),
+        ("96", true),
+    ] {
         let scene = aerobraking(segments, air);
         let (worst, pf, pn) = step_by_step(&scene, 300);
         eprintln!(
@@ -102,6 +108,33 @@ fn issue17_newton_reaches_the_fixed_point_of_the_fixed_point_iteration() {
         assert!(worst <= 2e-9, "N = {segments}, air {air}: {worst:e}");
         assert!(pn < pf, "Newton needs fewer passes: {pn} vs {pf}");
     }
+}
+
+/// Issue 17, the predicted stop: where no drag acts, a step may end one pass early on the
+/// kept factors' measured contraction. Over long runs from periapse (the tether goes slack and
+/// snaps back; the air scene leaves the atmosphere after a few hundred steps) every Newton
+/// step still lands within a few tolerances of the fixed-point iteration's step from the same
+/// state: 2.6e-11 without the predicted stop, 1.3e-10 with it; a stop that trusted a single
+/// step's contraction landed 4.9e-9 away on the 24-segment air scene, one that trusted the
+/// contraction of factors built in the same step 6.7e-10 away on 6 segments in vacuum. In
+/// vacuum it must pay: fewer than 1.5 passes per step over the first 300 steps on 24
+/// segments, where every step took two before.
+#[test]
+fn issue17_a_predicted_stop_lands_on_the_fixed_point() {
+    for (segments, air, steps) in [
+        ("6", false, 5000),
+        ("6", true, 5000),
+        ("24", false, 5000),
+        ("24", true, 10_000),
+    ] {
+        let (worst, pf, pn) = step_by_step(&aerobraking(segments, air), steps);
+        eprintln!(
+            "N = {segments}, air {air}, {steps} steps: largest relative step difference {worst:.2e}; passes/step fixed-point {pf:.2}, newton {pn:.2}"
+        );
+        assert!(worst <= 5e-10, "N = {segments}, air {air}: {worst:e}");
+    }
+    let (_, _, pn) = step_by_step(&aerobraking("24", false), 300);
+    assert!(pn < 1.5, "24 segments in vacuum: {pn} passes per step");
 }
 
 fn converged_with(mut spec: SceneSpec, rho_b: f64, solver: CorrectorSolver) -> SceneSpec {

@@ -74,6 +74,20 @@ pub struct Scratch {
     /// Steps between two tries of the block-diagonal start: doubled after each failed try, up
     /// to [`DIAGONAL_PROBE_MAX`], back to [`DIAGONAL_PROBE_MIN`] after a success.
     probe_interval: u32,
+    /// `State::step` of the step whose pass built the kept factors.
+    factor_step: u64,
+    /// Each element's branch of the step stress when the kept factors were built
+    /// ([`branch`]); the contraction measured on them holds while no element leaves it.
+    factor_branch: Vec<u8>,
+    /// Whether drag acted when the kept factors were built.
+    factor_drag: bool,
+    /// The last two measurements of the contraction per step of age of kept factors (on the
+    /// current factors or earlier ones; ∞: none yet): kept factors `a` steps old are taken
+    /// to contract by `a` times the larger of the two.
+    contraction_per_step: [f64; 2],
+    /// The current factors' age [steps] at their last measurement (0: none): it is
+    /// extrapolated to twice that at most.
+    measured_age: u64,
 }
 
 impl Scratch {
@@ -103,6 +117,10 @@ impl Scratch {
         self.eps1.resize(elements, 0.0);
         self.visc.clear();
         self.visc.resize(elements, 0.0);
+        self.factor_branch.clear();
+        self.factor_branch.resize(elements, 0);
+        self.contraction_per_step = [f64::INFINITY; 2];
+        self.measured_age = 0;
         self.tangent.resize(nodes);
         self.tangent_dt = 0.0;
         self.slow_last = false;
@@ -118,6 +136,8 @@ impl Scratch {
         self.slow_last = false;
         self.full_steps_left = 0;
         self.probe_interval = DIAGONAL_PROBE_MIN;
+        self.contraction_per_step = [f64::INFINITY; 2];
+        self.measured_age = 0;
     }
 }
 
@@ -396,8 +416,24 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
     /// the start of a step when the last one needed more than two full passes on kept factors,
     /// when the step size changed, or after a restored state. A full-tangent step starts from
     /// `a⁽⁰⁾ = a_n` with the consistent increment `Δx(a_n) = dt·v_n + ½dt²a_n` (the
-    /// fixed-point predictor is `dt·v_n`). Returns (passes, tangents built, nodes in the
-    /// atmosphere at the last pass).
+    /// fixed-point predictor is `dt·v_n`).
+    ///
+    /// Predicted stop (issue 17): where no drag acts, a full-tangent pass on factors built in
+    /// an earlier step also ends the step when the change the next pass would make, the kept
+    /// factors' contraction times this pass's change, is under half the tolerance
+    /// ([`PREDICTION_SAFETY`]), so that the accepted iterate lies within the tolerance of the
+    /// fixed point (the a-posteriori bound `θ/(1 − θ)·change` at θ ≤ ½). The contraction of
+    /// factors `a` steps old is taken as `a` times the larger of the last two measured per
+    /// step of age (each measured as the ratio of two successive changes on kept factors; in
+    /// a step that has two such passes, the larger of that ratio and the extrapolation), and
+    /// is extrapolated to at most twice the age of the factors' own last measurement. It is
+    /// not used with drag (the contraction read in one pass underestimates the slow error
+    /// components there: steps landed 4e-10 from the fixed point), on a damped tether, on
+    /// factors built in this step, or when an element's branch of the step stress differs
+    /// from the factors' or could change within the update ([`Midpoint::branches_hold`]).
+    /// A calm tether in vacuum thus takes one pass per step and a second every
+    /// 1, 2, 4, … steps. Returns (passes, tangents built, nodes in the atmosphere at the last
+    /// pass).
     // Node loops index several buffers in step; indices read clearer than zips.
     #[allow(clippy::needless_range_loop)]
     fn newton(
@@ -426,6 +462,7 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
         let mut last_change = f64::INFINITY;
         let mut refactor = sc.tangent_dt != u.dt || sc.slow_last;
         let mut diagonal_passes = 0u32;
+        let undamped = self.model.tether.viscosity <= 0.0;
         loop {
             passes += 1;
             let inside = self.pass_forces(st, sc, inv_dt, false);
@@ -455,6 +492,9 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
             let fresh = refactor;
             if refactor {
                 self.assemble_tangent(st, sc, u, inv_dt);
+                sc.factor_step = st.step;
+                sc.factor_drag = inside > 0;
+                sc.measured_age = 0;
                 tangents += 1;
                 if !sc.tangent.factor() {
                     sc.tangent_dt = 0.0;
@@ -473,8 +513,37 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
             }
             let scale = norm2.sqrt().max(conv.position_floor);
             let change = change2.sqrt();
+            let full_passes = passes - diagonal_passes;
+            // The kept factors' contraction: measured from the previous pass on them in this
+            // step, else extrapolated from the last step that measured it (predicted stop).
+            let age = st.step - sc.factor_step;
+            let measured = !fresh && last_change.is_finite();
+            let drag_free = inside == 0 && !sc.factor_drag;
+            if measured && age > 0 && drag_free {
+                let c = &mut sc.contraction_per_step;
+                *c = [c[1], change / last_change / age as f64];
+                sc.measured_age = age;
+            }
+            let per_step = sc.contraction_per_step[0].max(sc.contraction_per_step[1]);
             if change <= conv.tolerance * scale {
-                sc.slow_last = passes - diagonal_passes > 2 && tangents == 0;
+                sc.slow_last = full_passes > 2 && tangents == 0;
+                return Ok((passes, tangents, inside));
+            }
+            let contraction = if !drag_free || age == 0 {
+                f64::INFINITY
+            } else if measured {
+                (change / last_change).max(per_step * age as f64)
+            } else if age <= 2 * sc.measured_age {
+                per_step * age as f64
+            } else {
+                f64::INFINITY
+            };
+            if undamped
+                && contraction <= MAX_PREDICTED_CONTRACTION
+                && PREDICTION_SAFETY * contraction * change <= conv.tolerance * scale
+                && self.branches_hold(st, sc, change)
+            {
+                sc.slow_last = full_passes > 2 && tangents == 0;
                 return Ok((passes, tangents, inside));
             }
             if passes >= conv.max_iterations {
@@ -493,6 +562,17 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
             }
             last_change = change;
         }
+    }
+
+    /// Whether every element is on the branch of the step stress the kept factors were built
+    /// on, with its end strain further from zero than an update of `change` and the distance
+    /// left to the fixed point can move it (each at most `change` in `Δx`, so at most
+    /// `4·change/l₀` in strain).
+    fn branches_hold(&self, st: &State, sc: &Scratch, change: f64) -> bool {
+        let e = sc.factor_branch.len();
+        let margin = 4.0 * change / self.model.tether.element_length;
+        let (eps0, eps1, kept) = (&st.strain[..e], &sc.eps1[..e], &sc.factor_branch[..e]);
+        (0..e).all(|i| branch(eps0[i], eps1[i]) == kept[i] && eps1[i].abs() > margin)
     }
 
     /// The converged corrector's tangent `S = −∂R/∂a` at the current iterate into
@@ -533,6 +613,7 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
             diag[i] = d;
         }
         for e in 0..n - 1 {
+            sc.factor_branch[e] = branch(eps0[e], eps1[e]);
             // θ = 0: the converged mode's energy-conserving step stress (with Kelvin–Voigt).
             let (stress, slope, _) =
                 tether.damped_dissipative_step_stress(eps0[e], eps1[e], 0.0, inv_dt);
@@ -565,6 +646,21 @@ pub const DIAGONAL_PROBE_MAX: u32 = 512;
 /// A kept Newton tangent is rebuilt when a pass shrinks the change of `Δx` by less than this
 /// factor (the contraction a fresh tangent gives on a smooth step is far below it).
 pub const REFACTOR_RATIO: f64 = 0.01;
+
+/// The Newton corrector stops one pass early when the change the next pass would make,
+/// predicted from the measured contraction, is this many times under the tolerance.
+pub const PREDICTION_SAFETY: f64 = 2.0;
+
+/// The largest contraction a predicted stop trusts (the distance left to the fixed point is
+/// then at most the last change).
+pub const MAX_PREDICTED_CONTRACTION: f64 = 0.5;
+
+/// An element's branch of the slack-safe step stress: which of its start and end strains are
+/// taut. The stress is smooth in the end strain within a branch.
+#[inline]
+fn branch(eps0: f64, eps1: f64) -> u8 {
+    u8::from(eps0 >= 0.0) | (u8::from(eps1 > 0.0) << 1)
+}
 
 /// Start-of-step element vectors and the predictor (Eq. 1–2).
 fn predict(st: &State, sc: &mut Scratch, dt: f64) {
