@@ -17,6 +17,7 @@
 //! criterion = "window"          # "pass" | "window" | "run" (default "window" when the scene
 //!                               # has snap-load windows, else "pass"); see crate::sizing
 //! periapse_tolerance_m = 100.0  # the corridor ends' bisection stops when narrower
+//! stress_replicas = 4           # replicas at the found periapse ± k·run.sensitivity_offset_m
 //! ```
 //!
 //! **Targeting.** The end apoapse altitude `A(h)` of the centre of mass is a function of the
@@ -39,6 +40,13 @@
 //! stops shrinking; the reported end is the passing one (a run `periapse_tolerance_m` further out
 //! fails). Like the sizing bisection this assumes `P` changes once on each side.
 //!
+//! **Survival spread.** The snap loads after the pass are chaotic: a change of the periapse by
+//! a millimetre, or of rounding, moves the window stress by up to ~40 %. The run at the found
+//! periapse is repeated `stress_replicas` times at `h + δ·(+1, −1, +2, −2, …)` (`δ` the scene's
+//! `run.sensitivity_offset_m`, 1 mm by default; the apoapse does not move at that scale); the
+//! row reports the least and largest criterion stress over these runs, and where they disagree
+//! on survival the status is `undecided` (the corridor, if one was found, rests on one sample).
+//!
 //! **Execution.** Like [`crate::sizing`]: grid points in parallel on the campaigns'
 //! [`WorkerPool`], each search sequential in one [`Workspace`], rows sorted by grid index (output
 //! identical for any thread count); `DIR/target.parquet` (units in the field metadata, spec hash
@@ -52,6 +60,7 @@ use crate::campaign::Campaign;
 use crate::campaign::outer;
 use crate::error::{Error, SpecError, check};
 use crate::run::{Status, run_scene};
+use crate::scene::spec::MAX_SENSITIVITY_REPLICAS;
 use crate::scene::{Scene, SceneSpec, paths};
 use crate::sizing::{Criterion, judge};
 use crate::stepper::Workspace;
@@ -86,10 +95,18 @@ pub struct TargetParams {
     pub criterion: Option<Criterion>,
     /// The corridor ends' bisection stops when the bracket is narrower [m].
     pub periapse_tolerance_m: f64,
+    /// Replicas of the run at the found periapse, moved by ±δ, ±2δ, … (δ the scene's
+    /// `run.sensitivity_offset_m`), for the spread of its criterion stress (default 4; 0: none).
+    #[serde(default = "default_stress_replicas")]
+    pub stress_replicas: u32,
 }
 
 fn one() -> f64 {
     1.0
+}
+
+fn default_stress_replicas() -> u32 {
+    4
 }
 
 impl TargetParams {
@@ -121,7 +138,15 @@ impl TargetParams {
             ));
         }
         check::positive("target.safety_factor", self.safety_factor)?;
-        check::positive("target.periapse_tolerance_m", self.periapse_tolerance_m)
+        check::positive("target.periapse_tolerance_m", self.periapse_tolerance_m)?;
+        if self.stress_replicas > MAX_SENSITIVITY_REPLICAS {
+            return Err(SpecError::new(
+                "target.stress_replicas",
+                self.stress_replicas,
+                format!("a count from 0 to {MAX_SENSITIVITY_REPLICAS}"),
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -242,6 +267,16 @@ impl Target {
                 "criterion peak stress of the run at periapse_for_target_m",
             ),
             f(
+                "peak_stress_min_at_target_pa",
+                "Pa",
+                "least criterion peak stress over the run at periapse_for_target_m and its stress_replicas replicas at +-k run.sensitivity_offset_m (null without replicas)",
+            ),
+            f(
+                "peak_stress_max_at_target_pa",
+                "Pa",
+                "largest criterion peak stress over those runs (null without replicas): the snap loads are chaotic, and a limit between min and max leaves survival undecided",
+            ),
+            f(
                 "stress_limit_pa",
                 "Pa",
                 "tensile strength / safety factor",
@@ -255,7 +290,7 @@ impl Target {
                 "status",
                 DType::Utf8,
                 "",
-                "ok | unreachable | no_survivable_corridor | not_converged | run_failed | invalid | panic",
+                "ok | undecided (the run at the found periapse and its replicas disagree on survival) | unreachable | no_survivable_corridor | not_converged | run_failed | invalid | panic",
             ),
             ColumnSpec::new(
                 "status_detail",
@@ -263,7 +298,12 @@ impl Target {
                 "",
                 "why, where a corridor end is the search range's, and every failed run",
             ),
-            ColumnSpec::new("runs", DType::U64, "1", "runs the search took"),
+            ColumnSpec::new(
+                "runs",
+                DType::U64,
+                "1",
+                "runs the search and the replicas took",
+            ),
         ]);
         cols
     }
@@ -391,12 +431,15 @@ pub struct TargetRow {
     pub corridor_width_m: f64,
     /// Criterion peak stress at the target periapse [Pa].
     pub peak_stress_at_target_pa: f64,
+    /// Least and largest criterion peak stress over the run at the target periapse and its
+    /// replicas (NaN without replicas) [Pa].
+    pub peak_stress_range_at_target_pa: (f64, f64),
     /// Stress limit [Pa].
     pub stress_limit_pa: f64,
     /// Mass benefit at the target periapse [kg].
     pub mass_benefit_at_target_kg: f64,
-    /// `ok`, `unreachable`, `no_survivable_corridor`, `not_converged`, `run_failed`,
-    /// `invalid`, `panic`.
+    /// `ok`, `undecided`, `unreachable`, `no_survivable_corridor`, `not_converged`,
+    /// `run_failed`, `invalid`, `panic`.
     pub status: String,
     /// Details.
     pub status_detail: String,
@@ -421,6 +464,7 @@ impl TargetRow {
             corridor_high_m: f64::NAN,
             corridor_width_m: f64::NAN,
             peak_stress_at_target_pa: f64::NAN,
+            peak_stress_range_at_target_pa: (f64::NAN, f64::NAN),
             stress_limit_pa: f64::NAN,
             mass_benefit_at_target_kg: f64::NAN,
             status: status.into(),
@@ -440,6 +484,8 @@ impl TargetRow {
             Value::F64(self.corridor_high_m),
             Value::F64(self.corridor_width_m),
             Value::F64(self.peak_stress_at_target_pa),
+            Value::F64(self.peak_stress_range_at_target_pa.0),
+            Value::F64(self.peak_stress_range_at_target_pa.1),
             Value::F64(self.stress_limit_pa),
             Value::F64(self.mass_benefit_at_target_kg),
             Value::Str(self.status.clone()),
@@ -473,13 +519,23 @@ fn summary_line(params: &str, r: &TargetRow) -> String {
             r.corridor_high_m / 1e3
         )
     });
+    // The stress at the target, with the replicas' range where they ran.
+    let (low, high) = r.peak_stress_range_at_target_pa;
+    let stress = or_none(r.peak_stress_at_target_pa, |x| {
+        if low.is_finite() && high.is_finite() {
+            format!("{:.3} GPa ({:.3}..{:.3})", x / 1e9, low / 1e9, high / 1e9)
+        } else {
+            format!("{:.3} GPa", x / 1e9)
+        }
+    });
     format!(
-        "  {:<40} {:<22} periapse {:>12} apoapse {:>14} corridor {} benefit {} runs {}",
+        "  {:<40} {:<22} periapse {:>12} apoapse {:>14} corridor {} stress {} benefit {} runs {}",
         params,
         r.status,
         or_none(r.periapse_for_target_m, km),
         or_none(r.apoapse_at_target_m, km),
         corridor,
+        stress,
         or_none(r.mass_benefit_at_target_kg, |b| format!("{b:.1} kg")),
         r.runs
     )
@@ -693,7 +749,56 @@ pub fn search(p: &TargetParams, run: &mut dyn FnMut(f64) -> Evaluation) -> Outco
     out
 }
 
-/// Targets grid point `g` and finds its corridor (sequentially, in `ws`).
+/// The periapse offset of replica `k` (1-based) about a run: `δ·(+1, −1, +2, −2, …)`, the
+/// order `run.sensitivity_replicas` uses ([`crate::run::assess`]).
+pub fn replica_offset(k: u32, delta: f64) -> f64 {
+    let step = f64::from(k.div_ceil(2)) * delta;
+    if k % 2 == 1 { step } else { -step }
+}
+
+/// The spread of the survival verdict at the found periapse: the run `at` and
+/// `target.stress_replicas` replicas `run(h)` at `h ± k·δ`. Returns (least and largest finite
+/// criterion stress over them, whether they disagree on survival, replicas run).
+pub fn survival_spread(
+    p: &TargetParams,
+    at: &Evaluation,
+    delta: f64,
+    run: &mut dyn FnMut(f64) -> Evaluation,
+) -> ((f64, f64), bool, u64) {
+    let (mut low, mut high) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut widen = |x: f64| {
+        if x.is_finite() {
+            low = low.min(x);
+            high = high.max(x);
+        }
+    };
+    widen(at.peak_stress_pa);
+    let mut disagree = false;
+    for k in 1..=p.stress_replicas {
+        let e = run(at.periapse_m + replica_offset(k, delta));
+        widen(e.peak_stress_pa);
+        disagree |= e.survives != at.survives;
+    }
+    let range = if p.stress_replicas > 0 && low <= high {
+        (low, high)
+    } else {
+        (f64::NAN, f64::NAN)
+    };
+    (range, disagree, u64::from(p.stress_replicas))
+}
+
+/// `run.sensitivity_offset_m` of grid point `g`'s scene (its default when the spec does not
+/// parse; the search then reports the invalid scene itself).
+fn replica_delta(t: &Target, g: u64) -> f64 {
+    SceneSpec::from_toml_value(t.campaign.grid_tree(g))
+        .map(|s| s.run.sensitivity_offset_m)
+        .unwrap_or(1e-3)
+}
+
+/// Targets grid point `g`, finds its corridor and the survival spread at the found periapse
+/// (sequentially, in `ws`). Where the run at the found periapse and its replicas disagree on
+/// survival, the status is `undecided` (the corridor, if one was found, rests on one sample of
+/// a chaotic stress).
 pub fn target_point(t: &Target, g: u64, ws: &mut Workspace) -> TargetRow {
     let o = search(&t.params, &mut |h| evaluate(t, g, h, ws));
     let mut row = TargetRow::empty(t, g, o.status, o.detail);
@@ -704,6 +809,24 @@ pub fn target_point(t: &Target, g: u64, ws: &mut Workspace) -> TargetRow {
         row.peak_stress_at_target_pa = e.peak_stress_pa;
         row.stress_limit_pa = e.stress_limit_pa;
         row.mass_benefit_at_target_kg = e.mass_benefit_kg;
+        let delta = replica_delta(t, g);
+        let (range, disagree, runs) =
+            survival_spread(&t.params, e, delta, &mut |h| evaluate(t, g, h, ws));
+        row.peak_stress_range_at_target_pa = range;
+        row.runs += runs;
+        if disagree {
+            let span = f64::from(t.params.stress_replicas.div_ceil(2)) * delta;
+            let why = format!(
+                "survival at the target periapse undecided: criterion peak stress {:.4e} to {:.4e} Pa over it and {} replicas within +-{} m, against the limit {:.4e} Pa (was: {})",
+                range.0, range.1, t.params.stress_replicas, span, e.stress_limit_pa, row.status
+            );
+            row.status = "undecided".into();
+            row.status_detail = if row.status_detail.is_empty() {
+                why
+            } else {
+                format!("{why}; {}", row.status_detail)
+            };
+        }
     }
     if let Some((low, high)) = o.corridor {
         row.corridor_low_m = low;
@@ -820,7 +943,12 @@ mod tests {
         r.runs = 2;
         let line = summary_line("p", &r);
         assert!(!line.contains("NaN"), "{line}");
-        for part in ["periapse         none", "corridor none", "benefit none"] {
+        for part in [
+            "periapse         none",
+            "corridor none",
+            "stress none",
+            "benefit none",
+        ] {
             assert!(line.contains(part), "{part:?} in {line}");
         }
         r.periapse_for_target_m = 191445.3125;
@@ -828,14 +956,19 @@ mod tests {
         r.corridor_high_m = 191520.614624;
         r.corridor_width_m = r.corridor_high_m - r.corridor_low_m;
         r.mass_benefit_at_target_kg = -968.4;
+        r.peak_stress_at_target_pa = 3.36e9;
         let line = summary_line("p", &r);
         for part in [
             "191.4453 km",
             "corridor 191.4453 .. 191.5206 km",
+            "stress 3.360 GPa benefit",
             "benefit -968.4 kg",
         ] {
             assert!(line.contains(part), "{part:?} in {line}");
         }
+        r.peak_stress_range_at_target_pa = (3.31e9, 3.53e9);
+        let line = summary_line("p", &r);
+        assert!(line.contains("stress 3.360 GPa (3.310..3.530)"), "{line}");
     }
 
     fn params(target: f64, band: f64, periapse_tolerance: f64) -> TargetParams {
@@ -848,7 +981,55 @@ mod tests {
             safety_factor: 1.0,
             criterion: None,
             periapse_tolerance_m: periapse_tolerance,
+            stress_replicas: 4,
         }
+    }
+
+    /// Replicas at `h + δ(+1, −1, +2, −2)`: the stress range spans every finite stress of the
+    /// run and its replicas, survival is undecided exactly when one of them disagrees with the
+    /// run, and no replica means no range.
+    #[test]
+    fn survival_spread_ranges_the_replicas_and_flags_disagreement() {
+        let offsets: Vec<f64> = (1..=4).map(|k| replica_offset(k, 1e-3)).collect();
+        assert_eq!(offsets, [1e-3, -1e-3, 2e-3, -2e-3]);
+        let h = 190e3;
+        // Stress rising 0.1 GPa per mm of periapse from 3.3 GPa at h, limit 3.5 GPa.
+        let mut stressed = |x: f64| {
+            let mut e = ev(x, Status::Ok, 3000e3, true);
+            e.peak_stress_pa = 3.3e9 + 1e11 * (x - h);
+            e.survives = e.peak_stress_pa < e.stress_limit_pa;
+            e
+        };
+        let at = stressed(h);
+        let mut p = params(3000e3, 500e3, 10.0);
+        let mut seen = Vec::new();
+        let (range, undecided, runs) = survival_spread(&p, &at, 1e-3, &mut |x| {
+            seen.push(x - h);
+            stressed(x)
+        });
+        assert_eq!(runs, 4);
+        assert_eq!(seen.len(), 4);
+        assert!(
+            (range.0 - 3.1e9).abs() < 1e3 && (range.1 - 3.5e9).abs() < 1e3,
+            "{range:?}"
+        );
+        assert!(undecided, "3.5 GPa at +2 mm does not survive");
+        // Half the offset: 3.2..3.4 GPa, all survive.
+        let (range, undecided, _) = survival_spread(&p, &at, 0.5e-3, &mut stressed);
+        assert!(range.1 < 3.5e9 && !undecided, "{range:?}");
+        // A replica that fails for another reason (no stress) disagrees but leaves the range.
+        let (range, undecided, _) = survival_spread(&p, &at, 0.5e-3, &mut |x| {
+            let mut e = stressed(x);
+            if x < h - 0.75e-3 {
+                e = ev(x, Status::Diverged, f64::NAN, false);
+                e.peak_stress_pa = f64::NAN;
+            }
+            e
+        });
+        assert!(undecided && (range.0 - 3.25e9).abs() < 1e3, "{range:?}");
+        p.stress_replicas = 0;
+        let (range, undecided, runs) = survival_spread(&p, &at, 1e-3, &mut |_| unreachable!());
+        assert!(range.0.is_nan() && range.1.is_nan() && !undecided && runs == 0);
     }
 
     /// A synthetic run: status, end apoapse, survival.

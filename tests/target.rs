@@ -185,6 +185,65 @@ fn unreachable_and_no_survivable_corridor() {
     assert!(row.corridor_low_m.is_nan() && row.corridor_high_m.is_nan());
 }
 
+/// The survival spread at the found periapse: the row's stress range is exactly that of the
+/// run there and four independent runs at `h + δ(+1, −1, +2, −2)` (`δ` the scene's
+/// `run.sensitivity_offset_m`, 1 mm), the replicas add exactly four runs, and a stress limit
+/// set between the least and the largest of those stresses makes the row `undecided` (where
+/// without replicas it would have a verdict from one run).
+#[test]
+fn the_stress_at_the_target_carries_its_replicas_range() {
+    let mut ws = Workspace::new();
+    let (t, _) = reachable_target(&mut ws);
+    assert_eq!(t.params.stress_replicas, 4, "the default");
+    let row = target_point(&t, 0, &mut ws);
+    assert_eq!(row.status, "ok", "{row:?}");
+    let h = row.periapse_for_target_m;
+    let mut stresses = vec![row.peak_stress_at_target_pa];
+    for d in [1e-3, -1e-3, 2e-3, -2e-3] {
+        stresses.push(in_corridor(&t, h + d, &mut ws).2);
+    }
+    let low = stresses.iter().copied().fold(f64::INFINITY, f64::min);
+    let high = stresses.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    println!("stresses at the target and its replicas {stresses:?}");
+    assert_eq!(row.peak_stress_range_at_target_pa, (low, high));
+    assert!(
+        low < high,
+        "every replica gave the same stress: {stresses:?}"
+    );
+
+    let limit = 0.5 * (low + high);
+    let sf = row.stress_limit_pa / limit;
+    for (replicas, want_undecided) in [(4, true), (0, false)] {
+        let extra = format!("safety_factor = {sf:?}\nstress_replicas = {replicas}");
+        let t2 = Target::from_text(
+            &spec("", &target_table(t.params.apoapse_altitude_m, &extra)),
+            None,
+        )
+        .unwrap();
+        let r = target_point(&t2, 0, &mut ws);
+        println!("{replicas} replicas: {r:?}");
+        // The target bisection reads the apoapse only: the same periapse.
+        assert_eq!(r.periapse_for_target_m, h);
+        assert_eq!(r.status == "undecided", want_undecided, "{r:?}");
+        if want_undecided {
+            assert!(r.status_detail.contains("undecided"), "{}", r.status_detail);
+            assert_eq!(r.peak_stress_range_at_target_pa, (low, high));
+        } else {
+            assert!(r.peak_stress_range_at_target_pa.0.is_nan());
+            assert!(r.peak_stress_range_at_target_pa.1.is_nan());
+        }
+    }
+    let no_replicas = Target::from_text(
+        &spec(
+            "",
+            &target_table(t.params.apoapse_altitude_m, "stress_replicas = 0"),
+        ),
+        None,
+    )
+    .unwrap();
+    assert_eq!(target_point(&no_replicas, 0, &mut ws).runs + 4, row.runs);
+}
+
 fn write_spec(dir: &Path, text: &str) -> PathBuf {
     let p = dir.join("target.toml");
     std::fs::write(&p, text).unwrap();
@@ -242,6 +301,8 @@ fn rows_and_thread_determinism_via_binary() {
         ("periapse_for_target_m", "m"),
         ("corridor_width_m", "m"),
         ("peak_stress_at_target_pa", "Pa"),
+        ("peak_stress_min_at_target_pa", "Pa"),
+        ("peak_stress_max_at_target_pa", "Pa"),
         ("tether_length_m", "m"),
         ("runs", "1"),
     ] {
@@ -296,6 +357,10 @@ fn bad_target_input_exits_2_naming_the_key() {
             "target.safety_factor",
         ),
         (format!("{good}criterion = \"peak\"\n"), "target.criterion"),
+        (
+            format!("{good}stress_replicas = 65\n"),
+            "target.stress_replicas",
+        ),
         (format!("{good}band = 3\n"), "target.band"),
     ];
     for (i, (table, key)) in cases.iter().enumerate() {
