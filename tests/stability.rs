@@ -667,3 +667,26 @@ fn automatic_step_on_the_extreme_scenes() {
     eprintln!("extreme scenes at the automatic step: largest energy rise {worst:.3e}");
     assert!(worst.is_finite() && worst < 1e-3, "{worst}");
 }
+
+/// Issue 17: the converged mode's Newton corrector above the fixed-point limit (q = 1.5 of
+/// Ω_iter, where the fixed-point iteration diverges) on the stiffest tether of the grid, 10 mm,
+/// at every segment count and ρ_b: every run ends ok. Full Newton used to cycle between two
+/// iterates when an element switched between taut and slack from one iterate to the next
+/// (384 segments at ρ_b = 1, and after the predicted stop 96 segments at ρ_b = 1 too:
+/// `corrector_failed`, the change repeating to four digits for 50 passes); a fresh tangent
+/// that does not contract now halves the update for the rest of the step
+/// (`midpoint::RELAXATION`), which the ready campaigns never trigger (their tables are
+/// identical with and without it).
+#[test]
+fn issue17_newton_above_the_fixed_point_limit_does_not_cycle() {
+    let mut ws = Workspace::new();
+    let grid = cases(&[StepperMode::Converged], &[Some(1.5)]);
+    let stiff: Vec<&Case> = grid.iter().filter(|c| c.diameter == 0.01).collect();
+    assert_eq!(stiff.len(), 25);
+    for c in stiff {
+        let mut s = spec(c);
+        s.integrator.solver = aerotether::stepper::CorrectorSolver::Newton;
+        let sum = run_scene(&Scene::build(&s).unwrap(), &mut ws).summary;
+        assert_eq!(sum.status, Status::Ok, "{c:?}: {}", sum.status_detail);
+    }
+}

@@ -431,9 +431,14 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
     /// components there: steps landed 4e-10 from the fixed point), on a damped tether, on
     /// factors built in this step, or when an element's branch of the step stress differs
     /// from the factors' or could change within the update ([`Midpoint::branches_hold`]).
-    /// A calm tether in vacuum thus takes one pass per step and a second every
-    /// 1, 2, 4, … steps. Returns (passes, tangents built, nodes in the atmosphere at the last
-    /// pass).
+    /// A calm tether in vacuum thus takes one pass per step and a second at factor ages
+    /// 1, 3, 7, 15, … steps.
+    ///
+    /// Relaxation: when factors built at one pass contract the next change by less than
+    /// [`CYCLE_RATIO`], the rest of the step adds [`RELAXATION`] times Newton's update (same
+    /// fixed point): full Newton can cycle between two iterates when an element switches between
+    /// taut and slack from one to the next (the stability grid above Ω_iter). Returns (passes,
+    /// tangents built, nodes in the atmosphere at the last pass).
     // Node loops index several buffers in step; indices read clearer than zips.
     #[allow(clippy::needless_range_loop)]
     fn newton(
@@ -463,6 +468,11 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
         let mut refactor = sc.tangent_dt != u.dt || sc.slow_last;
         let mut diagonal_passes = 0u32;
         let undamped = self.model.tether.viscosity <= 0.0;
+        // Newton's update is halved for the rest of the step once fresh factors fail to
+        // contract (an element switching between taut and slack from one iterate to the next
+        // makes full Newton cycle between two iterates: issue 17, the stability grid).
+        let mut relax = 1.0;
+        let mut last_fresh = false;
         loop {
             passes += 1;
             let inside = self.pass_forces(st, sc, inv_dt, false);
@@ -504,6 +514,11 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
                 refactor = false;
             }
             sc.tangent.solve(&mut sc.rhs, &mut sc.delta);
+            if relax < 1.0 {
+                for d in &mut sc.delta[..n] {
+                    *d *= relax;
+                }
+            }
             let (change2, norm2) = newton_update(
                 u, &st.v, &st.a, &sc.delta, &mut sc.a1, &mut sc.dx, &mut sc.v1,
             );
@@ -514,6 +529,10 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
             let scale = norm2.sqrt().max(conv.position_floor);
             let change = change2.sqrt();
             let full_passes = passes - diagonal_passes;
+            if last_fresh && change > CYCLE_RATIO * last_change {
+                relax = RELAXATION;
+            }
+            last_fresh = fresh;
             // The kept factors' contraction: measured from the previous pass on them in this
             // step, else extrapolated from the last step that measured it (predicted stop).
             let age = st.step - sc.factor_step;
@@ -529,7 +548,7 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
                 sc.slow_last = full_passes > 2 && tangents == 0;
                 return Ok((passes, tangents, inside));
             }
-            let contraction = if !drag_free || age == 0 {
+            let contraction = if !drag_free || age == 0 || relax < 1.0 {
                 f64::INFINITY
             } else if measured {
                 (change / last_change).max(per_step * age as f64)
@@ -646,6 +665,15 @@ pub const DIAGONAL_PROBE_MAX: u32 = 512;
 /// A kept Newton tangent is rebuilt when a pass shrinks the change of `Δx` by less than this
 /// factor (the contraction a fresh tangent gives on a smooth step is far below it).
 pub const REFACTOR_RATIO: f64 = 0.01;
+
+/// Fresh factors whose first measured contraction (the change after the pass that built them
+/// over the change of that pass) exceeds this are not converging: the rest of the step takes
+/// relaxed updates.
+pub const CYCLE_RATIO: f64 = 0.5;
+
+/// The factor on Newton's update once fresh factors failed to contract ([`CYCLE_RATIO`]): the
+/// same fixed point, reached without the two-iterate cycle of a slack switch.
+pub const RELAXATION: f64 = 0.5;
 
 /// The Newton corrector stops one pass early when the change the next pass would make,
 /// predicted from the measured contraction, is this many times under the tolerance.
