@@ -94,18 +94,54 @@ pub fn batch_script(o: &SlurmOptions) -> String {
     s
 }
 
-/// Checks the `--time` syntax loosely: digits, `:` and `-` only (Slurm parses the rest).
+/// Most digits of one field of a `--time` value (a limit of 10¹⁰ minutes is ~19 000 years).
+const MAX_TIME_DIGITS: usize = 10;
+
+/// Checks a `--time` value against the formats `sbatch` accepts: `M`, `M:S`, `H:M:S`, `D-H`,
+/// `D-H:M` and `D-H:M:S`, each field all digits; seconds and minutes after a colon 0–59, hours
+/// after a day 0–23 (`0` is Slurm's "no limit"). The leading field of each form is unbounded
+/// but at most [`MAX_TIME_DIGITS`] digits.
 pub fn valid_time(t: &str) -> bool {
-    !t.is_empty()
-        && t.chars()
-            .all(|c| c.is_ascii_digit() || c == ':' || c == '-')
+    let field = |f: &str, max: Option<u64>| {
+        !f.is_empty()
+            && f.len() <= MAX_TIME_DIGITS
+            && f.bytes().all(|b| b.is_ascii_digit())
+            && max.is_none_or(|m| f.parse::<u64>().is_ok_and(|v| v <= m))
+    };
+    let (days, clock) = match t.split_once('-') {
+        Some((d, rest)) => (Some(d), rest),
+        None => (None, t),
+    };
+    let parts: Vec<&str> = clock.split(':').collect();
+    match (days, parts.as_slice()) {
+        (None, [m]) => field(m, None),
+        (None, [m, s]) => field(m, None) && field(s, Some(59)),
+        (None, [h, m, s]) => field(h, None) && field(m, Some(59)) && field(s, Some(59)),
+        (Some(d), [h]) => field(d, None) && field(h, Some(23)),
+        (Some(d), [h, m]) => field(d, None) && field(h, Some(23)) && field(m, Some(59)),
+        (Some(d), [h, m, s]) => {
+            field(d, None) && field(h, Some(23)) && field(m, Some(59)) && field(s, Some(59))
+        }
+        _ => false,
+    }
 }
 
-/// Checks a partition name: no whitespace or shell metacharacters.
+/// Most characters of a `--partition` value.
+const MAX_PARTITION_LEN: usize = 256;
+
+/// Checks a `--partition` value: one partition name or a comma-separated list of them (Slurm
+/// takes the first that can run the job), each name non-empty, of letters, digits, `_`, `-`
+/// and `.`, not starting with `-` (which `sbatch` would read as an option); at most
+/// [`MAX_PARTITION_LEN`] characters in all.
 pub fn valid_partition(p: &str) -> bool {
-    !p.is_empty()
-        && p.chars()
-            .all(|c| c.is_ascii_alphanumeric() || "_-.,".contains(c))
+    p.len() <= MAX_PARTITION_LEN
+        && p.split(',').all(|name| {
+            !name.is_empty()
+                && !name.starts_with('-')
+                && name
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c))
+        })
 }
 
 /// Runs `sbatch --parsable SCRIPT`; the job id, or sbatch's stderr.
@@ -140,6 +176,65 @@ pub fn submit(script: &Path) -> Result<String, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn time_formats_of_sbatch_are_accepted_with_their_ranges() {
+        for ok in [
+            "0",
+            "90",
+            "1440",
+            "30:00",
+            "90:59",
+            "01:00:00",
+            "100:59:59",
+            "1-0",
+            "1-23",
+            "2-12:30",
+            "1-00:00:00",
+            "7-23:59:59",
+        ] {
+            assert!(valid_time(ok), "{ok:?} should be valid");
+        }
+        for bad in [
+            "",
+            "::::",
+            ":",
+            "1:",
+            ":30",
+            "1:60",
+            "1:00:60",
+            "1:60:00",
+            "1-24",
+            "1-24:00",
+            "1-1:60",
+            "1-1:1:60",
+            "-1",
+            "1-",
+            "1-1-1",
+            "1:1:1:1",
+            "1-1:1:1:1",
+            "1.5",
+            "1h",
+            " 1",
+            "+1",
+            "12345678901",
+        ] {
+            assert!(!valid_time(bad), "{bad:?} should be refused");
+        }
+    }
+
+    #[test]
+    fn partitions_are_names_or_lists_of_names() {
+        for ok in ["debug", "gpu_a100", "long.q", "short,long", "a-b"] {
+            assert!(valid_partition(ok), "{ok:?} should be valid");
+        }
+        let long = "p".repeat(MAX_PARTITION_LEN + 1);
+        for bad in [
+            "", ",", "a,", ",a", "a,,b", "-a", "a b", "a;rm", "a$b", &long,
+        ] {
+            assert!(!valid_partition(bad), "{bad:?} should be refused");
+        }
+    }
 
     #[test]
     fn script_has_the_array_and_command() {

@@ -11,6 +11,14 @@ use crate::scene::SceneSpec;
 
 use super::precision::{PrecisionOptions, precision_report, stepper_modes, write_precision_report};
 
+/// Most regular rungs of the step ladder (`--rungs`): the finest has 2¹¹ times the coarsest's
+/// steps. The finest rung is further bounded by
+/// [`MAX_RUNG_STEPS`](super::precision::MAX_RUNG_STEPS) steps on the scene at hand.
+pub const MAX_RUNGS: usize = 12;
+
+/// Most rungs coarser than Ω = 1.8 (`--extra-coarse-rungs`): Ω up to 28.8.
+pub const MAX_EXTRA_COARSE_RUNGS: usize = 4;
+
 /// Arguments of `aerotether precision`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct PrecisionArgs {
@@ -28,10 +36,11 @@ pub struct PrecisionArgs {
     /// rho_b values of the generalized-alpha ladders, e.g. `--rho 0,0.5,0.9,1`.
     #[arg(long, value_delimiter = ',')]
     pub rho: Option<Vec<f64>>,
-    /// Regular rungs of the step ladder (the coarsest at Omega <= 1.8 and its halvings).
+    /// Regular rungs of the step ladder (the coarsest at Omega <= 1.8 and its halvings), 2 to
+    /// 12; the finest rung may take at most 2^30 steps on the scene.
     #[arg(long)]
     pub rungs: Option<usize>,
-    /// Rungs coarser than Omega = 1.8 (Omega 3.6, 7.2, ...).
+    /// Rungs coarser than Omega = 1.8 (Omega 3.6, 7.2, ...), 0 to 4.
     #[arg(long)]
     pub extra_coarse_rungs: Option<usize>,
     /// Stepper modes to run [default: every mode], e.g. `--modes one-pass,converged`.
@@ -84,12 +93,31 @@ pub fn options_from(args: &PrecisionArgs) -> Result<PrecisionOptions, SpecError>
         o.rho_values = r.clone();
     }
     if let Some(n) = args.rungs {
-        if n < 2 {
-            return Err(SpecError::new("--rungs", n, "an integer >= 2"));
+        if !(2..=MAX_RUNGS).contains(&n) {
+            return Err(SpecError::new(
+                "--rungs",
+                n,
+                format!(
+                    "an integer from 2 to {MAX_RUNGS} (each rung halves the step: the finest of \
+                     {MAX_RUNGS} takes 2^{} times the coarsest's steps)",
+                    MAX_RUNGS - 1
+                ),
+            ));
         }
         o.rungs = n;
     }
     if let Some(n) = args.extra_coarse_rungs {
+        if n > MAX_EXTRA_COARSE_RUNGS {
+            return Err(SpecError::new(
+                "--extra-coarse-rungs",
+                n,
+                format!(
+                    "an integer from 0 to {MAX_EXTRA_COARSE_RUNGS} (Omega 3.6 ... {:.1}: beyond, \
+                     every method is far outside its accuracy)",
+                    1.8 * (1u64 << MAX_EXTRA_COARSE_RUNGS) as f64
+                ),
+            ));
+        }
         o.extra_coarse_rungs = n;
     }
     if let Some(names) = &args.modes {
@@ -142,6 +170,16 @@ pub fn options_from(args: &PrecisionArgs) -> Result<PrecisionOptions, SpecError>
         }
     }
     if let Some(n) = args.richardson_steps {
+        if !(1..=super::precision::MAX_RUNG_STEPS).contains(&n) {
+            return Err(SpecError::new(
+                "--richardson-steps",
+                n,
+                format!(
+                    "an integer from 1 to {} (the cross-check runs n and 2n steps)",
+                    super::precision::MAX_RUNG_STEPS
+                ),
+            ));
+        }
         o.richardson_steps = Some(n);
     }
     Ok(o)

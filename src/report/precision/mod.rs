@@ -74,4 +74,4 @@ pub use model::{
     Quantity, Reference, Richardson, observed_order, stepper_modes,
 };
 pub use output::write_precision_report;
-pub use run::precision_report;
+pub use run::{MAX_RUNG_STEPS, check_ladder, precision_report};

@@ -178,24 +178,66 @@ struct Plan {
     probe_time: Option<f64>,
 }
 
+/// The generalized-α step ladder of a scene of `duration` [s] and stiffness bound `omega_max`
+/// [rad/s]: (unit steps, steps of the coarsest regular rung, every rung's steps coarse to
+/// fine). The coarsest regular rung has Ω = ω_max·dt ≤ `opts.coarse_omega_dt` and a multiple
+/// of 2^`extra_coarse_rungs` steps; each regular rung halves the step, each extra coarse rung
+/// doubles it. Counts saturate at `u64::MAX` rather than wrap (refused by [`check_ladder`]).
+fn step_ladder(duration: f64, omega_max: f64, opts: &PrecisionOptions) -> (u64, u64, Vec<u64>) {
+    let pow2 = |k: usize| 1u64.checked_shl(k as u32).unwrap_or(u64::MAX);
+    let unit_steps = ((duration * omega_max
+        / (opts.coarse_omega_dt * pow2(opts.extra_coarse_rungs) as f64))
+        .ceil() as u64)
+        .max(1);
+    let coarse_steps = unit_steps.saturating_mul(pow2(opts.extra_coarse_rungs));
+    let mut ladder: Vec<u64> = Vec::new();
+    for k in (1..=opts.extra_coarse_rungs).rev() {
+        ladder.push(coarse_steps / pow2(k));
+    }
+    for k in 0..opts.rungs {
+        ladder.push(coarse_steps.saturating_mul(pow2(k)));
+    }
+    (unit_steps, coarse_steps, ladder)
+}
+
+/// Most generalized-α steps of the finest rung of a precision report: 2³⁰ ≈ 1.1·10⁹ (hours of
+/// CPU for a single run of a tether scene, repeated for every mode, ρ_b and repeat). The DOP853
+/// runs have a CPU budget instead (`--budget`); the ladder's cost is known up front, so a
+/// ladder above this is refused before anything runs.
+pub const MAX_RUNG_STEPS: u64 = 1 << 30;
+
+/// Refuses a ladder whose finest rung exceeds [`MAX_RUNG_STEPS`] on the built scene `base`,
+/// naming `--rungs` (the option that doubles the finest rung) and the largest count that fits.
+pub fn check_ladder(base: &Scene, opts: &PrecisionOptions) -> Result<(), SpecError> {
+    let (_, coarse, ladder) = step_ladder(base.duration(), base.omega_max, opts);
+    let finest = ladder.last().copied().unwrap_or(coarse);
+    if finest <= MAX_RUNG_STEPS {
+        return Ok(());
+    }
+    let fits = (0..opts.rungs)
+        .take_while(|&k| {
+            coarse.saturating_mul(1u64.checked_shl(k as u32).unwrap_or(u64::MAX)) <= MAX_RUNG_STEPS
+        })
+        .count();
+    Err(SpecError::new(
+        "--rungs",
+        opts.rungs,
+        format!(
+            "at most {fits} rungs on this scene: its finest rung would take {finest:.3e} steps \
+             (the coarsest regular rung has {coarse}), above the limit of {MAX_RUNG_STEPS} \
+             steps per run",
+            finest = finest as f64
+        ),
+    ))
+}
+
 impl Plan {
     /// The ladder of `opts` on the built scene `base` (no probe yet: [`Plan::locate_probe`]).
     fn new(base: &Scene, spec: &SceneSpec, opts: &PrecisionOptions) -> Self {
         let duration = base.duration();
         let has_air = base.drag.is_some();
         let omega_max = base.omega_max;
-        let unit_steps = ((duration * omega_max
-            / (opts.coarse_omega_dt * (1u64 << opts.extra_coarse_rungs) as f64))
-            .ceil() as u64)
-            .max(1);
-        let coarse_steps = unit_steps << opts.extra_coarse_rungs;
-        let mut ladder: Vec<u64> = Vec::new();
-        for k in (1..=opts.extra_coarse_rungs).rev() {
-            ladder.push(coarse_steps >> k);
-        }
-        for k in 0..opts.rungs {
-            ladder.push(coarse_steps << k);
-        }
+        let (unit_steps, coarse_steps, ladder) = step_ladder(duration, omega_max, opts);
         let sampling = Dop853Sampling {
             candidates: opts.refine_candidates,
             max_candidates: opts.refine_max_candidates,
@@ -592,6 +634,7 @@ pub fn precision_report(
              paper's elastic tether; study a damped tether's step error with `aerotether converge`)",
         ));
     }
+    check_ladder(&base, opts)?;
     let mut plan = Plan::new(&base, spec, opts);
     progress(&format!(
         "{}: {:.1} s, omega_max {:.4} rad/s, coarse {} steps (dt {:.5} s, Omega {:.3}), ladder {:?}",
