@@ -120,7 +120,14 @@ fn dispatch(cmd: Command) -> Result<u8, Error> {
             Ok(0)
         }
         Command::Campaign(a) => cli::campaign(&a),
-        Command::Check(a) => cli::check(&a),
+        Command::Check(a) => {
+            let threads = aerotether::campaign::pool::thread_count(a.threads.unwrap_or(0));
+            match aerotether::campaign::outer::study_of(&a.spec)? {
+                Some("sizing") => aerotether::sizing::check_cli(&a.spec, threads),
+                Some(_) => aerotether::target::check_cli(&a.spec, threads),
+                None => cli::check(&a),
+            }
+        }
         Command::Status(a) => cli::status_cmd(&a),
         Command::Precision(a) => aerotether::report::cli::cli(&a).map(|()| 0),
         Command::Size(a) => aerotether::sizing::cli(&a),
@@ -130,24 +137,27 @@ fn dispatch(cmd: Command) -> Result<u8, Error> {
     }
 }
 
-/// The scene of `run`: the file, with every `--set` applied.
-fn run_spec(a: &RunArgs) -> Result<SceneSpec, SpecError> {
+/// The scene of `run`: the file, with every `--set` applied, and the note of the file's keys
+/// an override replaced ([`paths::Overridden::note`]).
+fn run_spec(a: &RunArgs) -> Result<(SceneSpec, Option<String>), SpecError> {
     if a.set.is_empty() {
-        return SceneSpec::from_file(&a.scene);
+        return SceneSpec::from_file(&a.scene).map(|s| (s, None));
     }
-    let value = paths::read_with_sets(&a.scene, &a.set)?;
-    SceneSpec::from_toml_value(value)
+    let o = paths::read_with_sets(&a.scene, &a.set)?;
+    let note = o.note();
+    SceneSpec::from_toml_value(o.tree)
+        .map(|s| (s, note))
         .map_err(|e| paths::name_option(e, &a.set, &[]).in_file(&a.scene))
 }
 
 fn cmd_run(a: &RunArgs) -> Result<u8, Error> {
     let (path, out, quiet) = (&a.scene, &a.out, a.quiet);
-    let spec = run_spec(a)?;
+    let (spec, replaced) = run_spec(a)?;
     let scene =
         Scene::build(&spec).map_err(|e| paths::name_option(e, &a.set, &[]).in_file(path))?;
     if !quiet {
         eprintln!(
-            "{}: {} nodes, {} steps of {:.4} s ({:.1} h), mode {}, rho_b {}",
+            "{}: {} nodes, {} steps of {:.4} s ({:.1} h), mode {}, rho_b {}{}",
             if spec.name.is_empty() {
                 path.display().to_string()
             } else {
@@ -158,8 +168,12 @@ fn cmd_run(a: &RunArgs) -> Result<u8, Error> {
             scene.dt,
             scene.duration() / 3600.0,
             scene.mode.as_str(),
-            scene.params.rho_b
+            scene.params.rho_b,
+            replaced.map(|r| format!(" ({r})")).unwrap_or_default()
         );
+        for w in aerotether::scene::plausible::warnings(&spec, scene.tether_mass) {
+            eprintln!("warning: {w}");
+        }
     }
     let mut ws = Workspace::new();
     let output = run_scene(&scene, &mut ws);

@@ -1165,6 +1165,34 @@ pub fn write_outputs(s: &Sizing, rows: &[SizingRow], dir: &Path) -> Result<(), E
 /// Arguments of `aerotether size`.
 pub type SizeArgs = outer::OuterArgs;
 
+/// Runs of one grid point's search (per sample, with the probability criterion): both ends of
+/// the diameter range, then one per halving until the bracket is narrower than
+/// `sizing.tolerance_m`.
+pub fn runs_per_point(p: &SizingParams) -> u64 {
+    let halvings = ((p.diameter_max_m - p.diameter_min_m) / p.tolerance_m)
+        .log2()
+        .ceil()
+        .max(0.0);
+    2 + halvings as u64
+}
+
+/// `aerotether check` of a sizing spec: validated like `size` would, nothing run but the cost
+/// estimate's calibration.
+pub fn check_cli(spec: &Path, threads: usize) -> Result<u8, Error> {
+    let s = Sizing::from_file(spec)?;
+    let p = &s.params;
+    outer::check_study(
+        spec,
+        &s.campaign,
+        &format!(
+            "size: bisection on {DIAMETER_PATH} from {} to {} m to {} m, at most",
+            p.diameter_min_m, p.diameter_max_m, p.tolerance_m
+        ),
+        runs_per_point(p),
+        threads,
+    )
+}
+
 /// `aerotether size SPEC [--out DIR] [--threads N] [--quiet]`: exit 0 done (infeasible points
 /// are rows), 1 I/O error, 2 invalid input.
 pub fn cli(a: &SizeArgs) -> Result<u8, Error> {

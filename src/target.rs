@@ -888,6 +888,40 @@ pub fn write_outputs(t: &Target, rows: &[TargetRow], dir: &Path) -> Result<(), E
 /// Arguments of `aerotether target`.
 pub type TargetArgs = outer::OuterArgs;
 
+/// About the runs of one grid point's search: both ends of the periapse range, the target
+/// bisection (it stops on `target.tolerance_m` of the apoapse; counted here as halvings of the
+/// range down to `target.periapse_tolerance_m`, at most [`MAX_BISECTIONS`]), both corridor
+/// ends (halvings to `target.periapse_tolerance_m` each) and the `target.stress_replicas`.
+pub fn runs_per_point(p: &TargetParams) -> u64 {
+    let halvings = ((p.periapse_max_m - p.periapse_min_m) / p.periapse_tolerance_m)
+        .log2()
+        .ceil()
+        .clamp(0.0, f64::from(MAX_BISECTIONS)) as u64;
+    2 + 3 * halvings + u64::from(p.stress_replicas)
+}
+
+/// `aerotether check` of a targeting spec: validated like `target` would, nothing run but the
+/// cost estimate's calibration.
+pub fn check_cli(spec: &Path, threads: usize) -> Result<u8, Error> {
+    let t = Target::from_file(spec)?;
+    let p = &t.params;
+    outer::check_study(
+        spec,
+        &t.campaign,
+        &format!(
+            "target: bisection on {PERIAPSE_PATH} from {} to {} m for apoapse {} m, corridor \
+             ends to {} m, {} stress replicas, about",
+            p.periapse_min_m,
+            p.periapse_max_m,
+            p.apoapse_altitude_m,
+            p.periapse_tolerance_m,
+            p.stress_replicas
+        ),
+        runs_per_point(p),
+        threads,
+    )
+}
+
 /// `aerotether target SPEC [--out DIR] [--threads N] [--quiet]`: exit 0 done (unreachable
 /// points are rows), 1 I/O error, 2 invalid input.
 pub fn cli(a: &TargetArgs) -> Result<u8, Error> {

@@ -40,7 +40,11 @@ fn parse_time(s: &str) -> Result<String, String> {
     if valid_time(s) {
         Ok(s.to_string())
     } else {
-        Err("a Slurm time limit such as 30, 01:00:00 or 1-12:00:00".into())
+        Err(
+            "a Slurm time limit: M, M:S, H:M:S, D-H, D-H:M or D-H:M:S (digits; minutes and \
+             seconds after a colon 0-59, hours after a day 0-23), e.g. 90, 01:00:00, 1-12:00:00"
+                .into(),
+        )
     }
 }
 
@@ -48,7 +52,11 @@ fn parse_partition(s: &str) -> Result<String, String> {
     if valid_partition(s) {
         Ok(s.to_string())
     } else {
-        Err("a partition name (letters, digits, _ - . ,)".into())
+        Err(
+            "a partition name or a comma-separated list of them (letters, digits, _ - ., \
+             not starting with -)"
+                .into(),
+        )
     }
 }
 
@@ -147,6 +155,9 @@ pub fn campaign(a: &CampaignArgs) -> Result<u8, Error> {
             },
             out.display()
         );
+        for (k, r) in c.replaced() {
+            eprintln!("note: set {k} replaces {r} of the base scene");
+        }
     }
     let o = run_campaign(&c, &opts)?;
     let statuses: Vec<String> = o
@@ -203,6 +214,9 @@ pub fn check(a: &CheckArgs) -> Result<u8, Error> {
     let c = Campaign::from_file(&a.spec)?;
     let threads = thread_count(a.threads.unwrap_or(0));
     print!("{}", describe(&c));
+    for w in super::estimate::warnings(&c) {
+        eprintln!("warning: {w}");
+    }
     let e = estimate(&c, threads);
     print!("{}", e.render());
     // "valid" must not be said of a campaign whose sampled runs are invalid (issue 16,

@@ -182,7 +182,13 @@ pub fn describe(c: &Campaign) -> String {
     );
     let _ = writeln!(s, "seed         {}", c.seed());
     for (p, v) in c.fixed() {
-        let _ = writeln!(s, "set          {p} = {}", show(v));
+        let replaced = c
+            .replaced()
+            .iter()
+            .find(|(k, _)| k == p)
+            .map(|(_, r)| format!(" (replaces {r} of the base scene)"))
+            .unwrap_or_default();
+        let _ = writeln!(s, "set          {p} = {}{replaced}", show(v));
     }
     for (i, a) in c.axes().iter().enumerate() {
         let _ = writeln!(
@@ -227,7 +233,76 @@ pub fn describe(c: &Campaign) -> String {
     s
 }
 
+/// Axes with more values than this have only their first and last value checked by
+/// [`warnings`].
+const WARN_ALL_VALUES: usize = 1000;
+
+/// The plausibility warnings of a campaign ([`crate::scene::plausible`]): those of the base
+/// scene (with `[set]`), then, per axis, of each axis value applied alone to the base (only the
+/// first and last when the axis has more than [`WARN_ALL_VALUES`]), one line per axis and key
+/// with the number of values it concerns. Monte-Carlo draws are not checked.
+pub fn warnings(c: &Campaign) -> Vec<String> {
+    let of = |tree: toml::Value| -> Vec<crate::scene::plausible::Warning> {
+        crate::scene::SceneSpec::from_toml_value(tree)
+            .ok()
+            .and_then(|spec| {
+                Scene::build(&spec)
+                    .ok()
+                    .map(|s| crate::scene::plausible::warnings(&spec, s.tether_mass))
+            })
+            .unwrap_or_default()
+    };
+    let base = of(c.base_tree().clone());
+    let mut out: Vec<String> = base.iter().map(|w| format!("base scene: {w}")).collect();
+    for (i, a) in c.axes().iter().enumerate() {
+        let n = a.values.len();
+        let picked: Vec<usize> = if n <= WARN_ALL_VALUES {
+            (0..n).collect()
+        } else {
+            vec![0, n - 1]
+        };
+        // (key, first warning, values it concerns), in first-seen order.
+        let mut found: Vec<(String, String, usize)> = Vec::new();
+        for &j in &picked {
+            let mut tree = c.base_tree().clone();
+            if crate::scene::paths::set_override(&mut tree, &a.path, a.values[j].clone()).is_err() {
+                continue;
+            }
+            for w in of(tree) {
+                if base.iter().any(|b| b.key == w.key) {
+                    continue;
+                }
+                match found.iter_mut().find(|(k, _, _)| *k == w.key) {
+                    Some(f) => f.2 += 1,
+                    None => found.push((
+                        w.key.clone(),
+                        format!("axes[{i}] {} = {}: {w}", a.path, show(&a.values[j])),
+                        1,
+                    )),
+                }
+            }
+        }
+        for (_, first, count) in found {
+            out.push(if count > 1 {
+                format!("{first} (and {} more of the axis's values)", count - 1)
+            } else {
+                first
+            });
+        }
+    }
+    out
+}
+
 impl Estimate {
+    /// The estimate of `factor` runs for each run of the campaign (a study's search): node-steps
+    /// and times multiplied, the sampled scenes and the calibration kept.
+    pub fn scaled(mut self, factor: f64) -> Estimate {
+        self.total_node_steps *= factor;
+        self.cpu_seconds = self.cpu_seconds.map(|c| c * factor);
+        self.wall_seconds = self.wall_seconds.map(|w| w * factor);
+        self
+    }
+
     /// The estimate as `check` prints it.
     pub fn render(&self) -> String {
         let mut s = String::new();

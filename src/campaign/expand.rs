@@ -83,7 +83,7 @@ pub fn expand(c: &Campaign, run_id: u64) -> RunParams {
             } else {
                 toml::Value::Float(value)
             };
-            let _ = paths::set(&mut tree, &d.path, cell);
+            let _ = paths::set_override(&mut tree, &d.path, cell);
         }
     }
     let cells = c

@@ -167,6 +167,55 @@ pub fn read_spec(path: &Path, kind: &str) -> Result<String, SpecError> {
     crate::input::read_spec_text(path, kind)
 }
 
+/// The study a spec file is for: `Some("sizing")` or `Some("target")` when its top level has
+/// that table, `None` for a plain campaign. Reads and parses the file (errors as
+/// [`read_spec`] and TOML syntax, naming the file).
+pub fn study_of(path: &Path) -> Result<Option<&'static str>, SpecError> {
+    let text = read_spec(path, "campaign file")?;
+    let root: toml::Table =
+        toml::from_str(&text).map_err(|e| SpecError::parse(e.to_string()).in_file(path))?;
+    Ok(["sizing", "target"]
+        .into_iter()
+        .find(|t| root.contains_key(*t)))
+}
+
+/// What `aerotether check` prints of a study (`size`, `target`): its outer grid as a campaign
+/// ([`describe`](super::estimate::describe)), the search (`search`: what each grid point runs,
+/// `runs_per_point` its runs, at most or about, as `search` says), and the campaign's cost
+/// estimate scaled by the runs per point. The estimate's sample runs are the outer grid's at the
+/// base value of the searched parameter, so it is a guide, not a bound.
+pub fn check_study(
+    spec: &Path,
+    c: &Campaign,
+    search: &str,
+    runs_per_point: u64,
+    threads: usize,
+) -> Result<u8, Error> {
+    print!("{}", super::estimate::describe(c));
+    for w in super::estimate::warnings(c) {
+        eprintln!("warning: {w}");
+    }
+    let runs = c.run_count().saturating_mul(runs_per_point);
+    println!(
+        "search       {search}: {runs_per_point} runs per grid point{}, {runs} runs in all",
+        if c.samples() > 1 {
+            format!(" and sample ({} samples)", c.samples())
+        } else {
+            String::new()
+        }
+    );
+    let e = super::estimate::estimate(c, threads).scaled(runs_per_point as f64);
+    print!("{}", e.render());
+    if let Some((id, why)) = &e.first_invalid {
+        return Err(Error::Refused(format!(
+            "{}: grid point of run {id} has invalid parameters: {why}",
+            spec.display()
+        )));
+    }
+    println!("ok: {} is valid", spec.display());
+    Ok(0)
+}
+
 /// Names `path` in an error that does not name a file yet.
 pub fn in_file<T>(r: Result<T, SpecError>, path: Option<&Path>) -> Result<T, SpecError> {
     match path {

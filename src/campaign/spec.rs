@@ -330,6 +330,8 @@ pub struct Campaign {
     batch_rows: usize,
     flush_seconds: f64,
     strain_limit: f64,
+    /// (`set` key, the exclusive key of the base scene it replaced).
+    replaced: Vec<(String, &'static str)>,
 }
 
 /// Joins a key prefix and a relative key.
@@ -549,7 +551,7 @@ fn try_override(
     {
         return Err(None);
     }
-    paths::set(&mut tree, path, value).map_err(|_| None)?;
+    paths::set_override(&mut tree, path, value).map_err(|_| None)?;
     SceneSpec::from_toml_value(tree).map_err(|e| {
         if e.key.is_empty() && e.allowed.contains("unknown field") {
             None
@@ -723,6 +725,8 @@ struct LoadedBase {
 struct FixedBase {
     /// `set` as (path, value), in file order, typed like the base values.
     fixed: Vec<(String, toml::Value)>,
+    /// (`set` key, the exclusive key of the base scene it replaced).
+    replaced: Vec<(String, &'static str)>,
     spec: SceneSpec,
     /// `spec` as a full tree (every default written out).
     tree: toml::Value,
@@ -825,7 +829,14 @@ fn apply_set(spec: &CampaignSpec, base: &LoadedBase) -> Result<FixedBase, SpecEr
         .map_err(|e| SpecError::parse(format!("{base_key}: {e}")))?;
     let mut fixed = Vec::new();
     flatten("", &spec.set, &mut fixed);
+    // `"run.duration_s"` and `[set.run] duration_s` are one key written twice.
+    paths::check_overrides(
+        fixed
+            .iter()
+            .map(|(p, v)| (format!("set.{p:?}"), p.as_str(), show(v))),
+    )?;
     let mut tree = base.value.clone();
+    let mut replaced = Vec::new();
     for (path, v) in fixed.iter_mut() {
         let key = format!("set.{path:?}");
         whole_for_integer(&key, path, paths::get(&full_base, path), v, 0.0)?;
@@ -839,7 +850,11 @@ fn apply_set(spec: &CampaignSpec, base: &LoadedBase) -> Result<FixedBase, SpecEr
                 Some(e) => return Err(scene_error(&key, v, e)),
             }
         }
-        paths::set(&mut tree, path, v.clone()).map_err(|e| e.under("set: "))?;
+        if let Some(r) =
+            paths::set_override(&mut tree, path, v.clone()).map_err(|e| e.under("set: "))?
+        {
+            replaced.push((path.clone(), r));
+        }
     }
     let base_spec = SceneSpec::from_toml_value(tree).map_err(|e| e.under("set → "))?;
     let base_scene = Scene::build(&base_spec).map_err(|e| e.under("set → "))?;
@@ -847,10 +862,48 @@ fn apply_set(spec: &CampaignSpec, base: &LoadedBase) -> Result<FixedBase, SpecEr
         toml::Value::try_from(&base_spec).map_err(|e| SpecError::parse(format!("set: {e}")))?;
     Ok(FixedBase {
         fixed,
+        replaced,
         spec: base_spec,
         tree: base_tree,
         strain_limit: base_scene.material.strain_limit,
     })
+}
+
+/// Step 7b: no two of `[set]`, the axes and the dispersions override the two keys of an
+/// exclusive pair ([`paths::EXCLUSIVE_KEYS`]): each replaces the base scene's other, so the
+/// later would silently undo the earlier. (One key in several layers is allowed: a dispersion
+/// may scale an axis value.)
+fn exclusive_across_layers(
+    base: &FixedBase,
+    axes: &[Axis],
+    dispersions: &[Dispersion],
+) -> Result<(), SpecError> {
+    let mut entries: Vec<(String, &str)> = Vec::new();
+    for (p, _) in &base.fixed {
+        entries.push((format!("set.{p:?}"), p));
+    }
+    for (i, a) in axes.iter().enumerate() {
+        entries.push((format!("axes[{i}].path"), &a.path));
+    }
+    for (i, d) in dispersions.iter().enumerate() {
+        entries.push((format!("monte_carlo.dispersions[{i}].path"), &d.path));
+    }
+    for (label, path) in &entries {
+        let Some(partner) = paths::exclusive_partner(path) else {
+            continue;
+        };
+        if let Some((first, _)) = entries.iter().find(|(_, p)| *p == partner) {
+            return Err(SpecError::new(
+                label.clone(),
+                format!("{path:?}"),
+                format!(
+                    "a key not overridden together with {partner} ({first} overrides it; they \
+                     are exclusive: vary one)"
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Step 4: the `[execution]` table.
@@ -996,11 +1049,47 @@ fn zip_groups(axes: &[Axis]) -> Result<(Vec<Vec<usize>>, Vec<u64>), SpecError> {
     Ok((factors, factor_lens))
 }
 
-/// The error of a campaign with more than [`MAX_RUNS`] runs.
-fn too_many_runs() -> SpecError {
+/// Step 1b: the run count as written, from the axis lengths and the sample count alone, so
+/// that a campaign of 10³⁰ runs is refused before any axis value's scene is built (issue 33).
+///
+/// A zip group counts its shortest member (unequal lengths are an error of step 6), an axis
+/// without exactly one of `values`/`linspace`/`logspace` counts 1 (an error of step 5): the
+/// result is a lower bound of the resolved count, so nothing refused here would pass later.
+/// Returns the bound when it is at most [`MAX_RUNS`].
+fn declared_run_count(spec: &CampaignSpec) -> Result<u64, SpecError> {
+    let len = |a: &AxisSpec| -> u64 {
+        match (&a.values, &a.linspace, &a.logspace) {
+            (Some(v), None, None) => v.len() as u64,
+            (None, Some(r), None) | (None, None, Some(r)) => r.num,
+            _ => 1,
+        }
+        .max(1)
+    };
+    let mut zipped: BTreeMap<&str, u64> = BTreeMap::new();
+    let mut factors: Vec<u64> = Vec::new();
+    for a in &spec.axes {
+        match &a.zip {
+            None => factors.push(len(a)),
+            Some(z) => {
+                let n = zipped.entry(z.as_str()).or_insert(u64::MAX);
+                *n = (*n).min(len(a));
+            }
+        }
+    }
+    factors.extend(zipped.into_values());
+    factors.push(spec.monte_carlo.as_ref().map_or(1, |m| m.samples.max(1)));
+    let exact = factors
+        .iter()
+        .try_fold(1u64, |acc, &n| acc.checked_mul(n))
+        .filter(|&n| n <= MAX_RUNS);
+    exact.ok_or_else(|| too_many_runs(factors.iter().map(|&n| n as f64).product()))
+}
+
+/// The error of a campaign of `runs` runs, more than [`MAX_RUNS`].
+fn too_many_runs(runs: f64) -> SpecError {
     SpecError::new(
         "axes",
-        "(product too large)",
+        format!("{runs:.3e} runs (the product of the axis lengths and monte_carlo.samples)"),
         format!("at most {MAX_RUNS} runs in one campaign (split it into several)"),
     )
 }
@@ -1250,22 +1339,26 @@ impl Campaign {
     ) -> Result<Campaign, SpecError> {
         wrong_kind_of_file(&root)?;
         let spec = parse_spec(&root)?;
+        declared_run_count(&spec)?;
         let name = campaign_name(&spec, spec_path)?;
         let loaded = load_base(&spec, spec_path)?;
         let base = apply_set(&spec, &loaded)?;
         check_execution(&spec.execution)?;
         let axes = resolve_axes(&spec, &base)?;
         let (factors, factor_lens) = zip_groups(&axes)?;
+        // Bounded by `declared_run_count`: the resolved lengths are the declared ones.
+        let product = |lens: &[u64]| lens.iter().map(|&n| n as f64).product::<f64>();
         let grid_points = factor_lens
             .iter()
             .try_fold(1u64, |acc, &n| acc.checked_mul(n))
-            .ok_or_else(too_many_runs)?;
+            .ok_or_else(|| too_many_runs(product(&factor_lens)))?;
         let (samples, dispersions) =
             resolve_monte_carlo(spec.monte_carlo.as_ref(), &axes, &base.tree)?;
+        exclusive_across_layers(&base, &axes, &dispersions)?;
         let run_count = grid_points
             .checked_mul(samples)
             .filter(|&n| n <= MAX_RUNS)
-            .ok_or_else(too_many_runs)?;
+            .ok_or_else(|| too_many_runs(grid_points as f64 * samples as f64))?;
         let (params, columns) = row_columns(&base, &axes, &dispersions)?;
         let layout = SummaryLayout::of(&base.spec);
         let campaign = Campaign {
@@ -1291,6 +1384,7 @@ impl Campaign {
             batch_rows: spec.execution.batch_rows as usize,
             flush_seconds: spec.execution.flush_seconds,
             strain_limit: base.strain_limit,
+            replaced: base.replaced,
         };
         campaign.check_grid()?;
         Ok(campaign)
@@ -1371,6 +1465,11 @@ impl Campaign {
     /// `[set]` as (path, value), in file order, typed like the base values.
     pub fn fixed(&self) -> &[(String, toml::Value)] {
         &self.fixed
+    }
+
+    /// (`[set]` key, the exclusive key of the base scene it replaced, [`paths::set_override`]).
+    pub fn replaced(&self) -> &[(String, &'static str)] {
+        &self.replaced
     }
 
     /// Grid axes in file order.
@@ -1454,7 +1553,7 @@ impl Campaign {
             for &i in factor {
                 let a = &self.axes[i];
                 // Paths were checked during validation; a set cannot fail on the same base.
-                let _ = paths::set(&mut tree, &a.path, a.values[k].clone());
+                let _ = paths::set_override(&mut tree, &a.path, a.values[k].clone());
             }
         }
         tree

@@ -117,7 +117,7 @@ fn levels(a: &ConvergeArgs) -> Result<(String, Vec<f64>, Vec<Level>), SpecError>
             "a key other than tether.segments (the study's axis: give --segments)",
         ));
     }
-    let value = paths::read_with_sets(&a.scene, &a.set)?;
+    let value = paths::read_with_sets(&a.scene, &a.set)?.tree;
     let mut segments = a.segments.clone();
     segments.sort_unstable();
     let mut factors = a.dt_factors.clone();

@@ -7,6 +7,7 @@
 //! a test or a bench is the same scene.
 
 pub mod paths;
+pub mod plausible;
 pub mod spec;
 
 pub use spec::SceneSpec;

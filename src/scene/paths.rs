@@ -61,18 +61,135 @@ pub fn parse_set_option(s: &str) -> Result<(String, toml::Value), String> {
     parse_assignment(s).map_err(|e| e.allowed)
 }
 
-/// A scene file as a TOML tree with every `--set` override applied (not yet validated).
+/// Pairs of scene keys of which a scene gives one, not both: `run.duration_s` or
+/// `run.duration_orbits`; `integrator.dt_s` or `integrator.dt_limit_multiple`. Both in one
+/// file is an error of the scene; an override of one (`--set`, a campaign's `[set]`, axis or
+/// dispersion) replaces the other ([`set_override`]).
+pub const EXCLUSIVE_KEYS: [(&str, &str); 2] = [
+    ("run.duration_s", "run.duration_orbits"),
+    ("integrator.dt_s", "integrator.dt_limit_multiple"),
+];
+
+/// The key that `path` excludes ([`EXCLUSIVE_KEYS`]), if any.
+pub fn exclusive_partner(path: &str) -> Option<&'static str> {
+    EXCLUSIVE_KEYS.iter().find_map(|&(a, b)| {
+        if path == a {
+            Some(b)
+        } else if path == b {
+            Some(a)
+        } else {
+            None
+        }
+    })
+}
+
+/// Removes a dotted path from a TOML tree; whether it was there.
+fn remove(root: &mut toml::Value, path: &str) -> bool {
+    let (parent, leaf) = match path.rsplit_once('.') {
+        Some((p, l)) => (Some(p), l),
+        None => (None, path),
+    };
+    let mut v = root;
+    if let Some(p) = parent {
+        for k in p.split('.') {
+            match v.as_table_mut().and_then(|t| t.get_mut(k)) {
+                Some(next) => v = next,
+                None => return false,
+            }
+        }
+    }
+    v.as_table_mut().is_some_and(|t| t.remove(leaf).is_some())
+}
+
+/// Sets `path` like [`set`], as an override: the key it excludes ([`exclusive_partner`]) is
+/// removed from the tree, so that `--set run.duration_s=700` on a scene that gives
+/// `run.duration_orbits` asks for 700 s instead of being refused as "both given". Returns the
+/// key removed, if the tree held it.
+pub fn set_override(
+    root: &mut toml::Value,
+    path: &str,
+    value: toml::Value,
+) -> Result<Option<&'static str>, SpecError> {
+    set(root, path, value)?;
+    Ok(exclusive_partner(path).filter(|p| remove(root, p)))
+}
+
+/// Checks one set of overrides given together, each as (where it is given, key path, value as
+/// written): no key twice (the later would silently win) and not both keys of an exclusive
+/// pair (which one is meant is unknowable). The error names the second entry and its value,
+/// and the first entry.
+pub fn check_overrides<'a>(
+    entries: impl IntoIterator<Item = (String, &'a str, String)>,
+) -> Result<(), SpecError> {
+    let mut seen: Vec<(String, &str)> = Vec::new();
+    for (label, path, value) in entries {
+        if let Some((first, _)) = seen.iter().find(|(_, p)| *p == path) {
+            return Err(SpecError::new(
+                label,
+                value,
+                format!("each key given once ({first} already sets {path})"),
+            ));
+        }
+        if let Some(partner) = exclusive_partner(path)
+            && let Some((first, _)) = seen.iter().find(|(_, p)| *p == partner)
+        {
+            return Err(SpecError::new(
+                label,
+                value,
+                format!(
+                    "not given together with {partner} ({first} sets it; {path} and {partner} \
+                     are exclusive: give one)"
+                ),
+            ));
+        }
+        seen.push((label, path));
+    }
+    Ok(())
+}
+
+/// A scene tree with overrides applied, and the keys of the file they replaced.
+#[derive(Debug, Clone)]
+pub struct Overridden {
+    /// The tree (not yet validated).
+    pub tree: toml::Value,
+    /// (override key, the exclusive key of the file it removed), in override order.
+    pub replaced: Vec<(String, &'static str)>,
+}
+
+impl Overridden {
+    /// The replacements as one line, `--set run.duration_s replaces run.duration_orbits of
+    /// the file`, or `None` when nothing was replaced.
+    pub fn note(&self) -> Option<String> {
+        let parts: Vec<String> = self
+            .replaced
+            .iter()
+            .map(|(k, r)| format!("--set {k} replaces {r} of the file"))
+            .collect();
+        (!parts.is_empty()).then(|| parts.join("; "))
+    }
+}
+
+/// A scene file as a TOML tree with every `--set` override applied (not yet validated): each
+/// key at most once and not both of an exclusive pair ([`check_overrides`]); an override of
+/// one key of a pair replaces the file's other ([`set_override`]).
 pub fn read_with_sets(
     path: &std::path::Path,
     sets: &[(String, toml::Value)],
-) -> Result<toml::Value, SpecError> {
+) -> Result<Overridden, SpecError> {
+    check_overrides(
+        sets.iter()
+            .map(|(k, v)| (format!("--set {k}"), k.as_str(), v.to_string())),
+    )?;
     let text = crate::input::read_spec_text(path, "scene file")?;
-    let mut value: toml::Value =
+    let mut tree: toml::Value =
         toml::from_str(&text).map_err(|e| SpecError::parse(e.to_string()).in_file(path))?;
+    let mut replaced = Vec::new();
     for (k, v) in sets {
-        set(&mut value, k, v.clone())?;
+        if let Some(r) = set_override(&mut tree, k, v.clone())? {
+            replaced.push((k.clone(), r));
+        }
     }
-    Ok(value)
+    Ok(Overridden { tree, replaced })
 }
 
 /// Names the command-line option a scene error comes from (issue 16, class 7): an error on a
@@ -139,5 +256,57 @@ mod tests {
         assert_eq!(e.key, "--segments");
         let e = SpecError::new("tether.length_m", -1, "a finite number > 0");
         assert_eq!(name_option(e.clone(), &sets, &[]), e);
+    }
+
+    #[test]
+    fn an_override_replaces_the_exclusive_key_of_the_file() {
+        let mut tree: toml::Value =
+            toml::from_str("[run]\nduration_orbits = 1.0\n[integrator]\ndt_s = 0.5\n").unwrap();
+        let r = set_override(&mut tree, "run.duration_s", toml::Value::Float(700.0)).unwrap();
+        assert_eq!(r, Some("run.duration_orbits"));
+        assert!(get(&tree, "run.duration_orbits").is_none());
+        assert_eq!(
+            get(&tree, "run.duration_s"),
+            Some(&toml::Value::Float(700.0))
+        );
+        // Setting the key the file already has removes nothing.
+        let r = set_override(&mut tree, "integrator.dt_s", toml::Value::Float(0.1)).unwrap();
+        assert_eq!(r, None);
+        let r = set_override(
+            &mut tree,
+            "integrator.dt_limit_multiple",
+            toml::Value::Float(0.5),
+        )
+        .unwrap();
+        assert_eq!(r, Some("integrator.dt_s"));
+        assert!(get(&tree, "integrator.dt_s").is_none());
+        // A key outside the pairs leaves the tree's other keys alone.
+        let r = set_override(&mut tree, "tether.length_m", toml::Value::Float(1e5)).unwrap();
+        assert_eq!(r, None);
+        assert!(get(&tree, "run.duration_s").is_some());
+    }
+
+    #[test]
+    fn overrides_given_together_are_each_once_and_not_both_of_a_pair() {
+        let e = |keys: &[&str]| {
+            check_overrides(
+                keys.iter()
+                    .enumerate()
+                    .map(|(i, k)| (format!("#{i}"), *k, format!("v{i}"))),
+            )
+        };
+        assert!(e(&["run.duration_s", "tether.length_m", "integrator.dt_s"]).is_ok());
+        let twice = e(&["tether.length_m", "run.duration_s", "tether.length_m"]).unwrap_err();
+        assert_eq!((twice.key.as_str(), twice.value.as_str()), ("#2", "v2"));
+        assert!(
+            twice.allowed.contains("#0 already sets tether.length_m"),
+            "{twice}"
+        );
+        let pair = e(&["run.duration_orbits", "run.duration_s"]).unwrap_err();
+        assert_eq!((pair.key.as_str(), pair.value.as_str()), ("#1", "v1"));
+        assert!(
+            pair.allowed.contains("run.duration_orbits (#0 sets it"),
+            "{pair}"
+        );
     }
 }
