@@ -110,7 +110,7 @@ PRETTY_NAMES: Mapping[str, str] = {
     "internal_damping_work_j": "internal (material) damping work",
     "delta_v_equivalent_m_per_s": "equivalent Δv",
     "propellant_mass_equivalent_kg": "equivalent propellant mass",
-    "mass_benefit_kg": "mass benefit (propellant − tether)",
+    "mass_benefit_kg": "mass benefit (propellant without tether − tether − deployer)",
     "tether_mass_kg": "tether mass",
     "accuracy_met": "accuracy met",
     "failure_probability_upper": "failure probability (upper confidence bound)",

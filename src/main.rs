@@ -282,8 +282,36 @@ fn print_summary(s: &aerotether::run::RunSummary, scene: &Scene) {
         "tether line rate       {:.3e} -> {:.3e} rad/s; tether mass {:.1} kg, {} nodes",
         s.tether_rate_start, s.tether_rate_end, scene.tether_mass, s.nodes
     );
+    let m = &scene.mission;
+    println!(
+        "propellant equivalent  dv {} m/s; without the tether {} kg (Isp {} s); mass benefit {} kg (tether {:.1} kg + deployer {} kg)",
+        or_none(s.delta_v_equivalent, 3),
+        or_none(s.propellant_mass_equivalent, 2),
+        m.isp_s,
+        or_none(s.mass_benefit, 2),
+        scene.tether_mass,
+        m.deployer_mass_kg
+    );
     if let Some(a) = &s.assessment {
         print_assessment(s, a, &scene.snap_windows_s);
+    }
+}
+
+/// `x` with `decimals` decimals, or `none` when it is not finite (the table's null).
+fn or_none(x: f64, decimals: usize) -> String {
+    if x.is_finite() {
+        format!("{x:.decimals$}")
+    } else {
+        "none".to_string()
+    }
+}
+
+/// `x` in exponent notation with 2 decimals, or `none` when it is not finite.
+fn exp_or_none(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:.2e}")
+    } else {
+        "none".to_string()
     }
 }
 
@@ -318,12 +346,17 @@ fn print_assessment(
                 String::new()
             }
         };
-        let mut line = format!("  {:<24} {v:.6e}", q.name(w));
+        let value = if v.is_finite() {
+            format!("{v:.6e}")
+        } else {
+            "none".to_string()
+        };
+        let mut line = format!("  {:<24} {value}", q.name(w));
         if let Some(e) = est {
-            line.push_str(&format!("  error est {e:.2e}{}", rel(e)));
+            line.push_str(&format!("  error est {}{}", exp_or_none(e), rel(e)));
         }
         if let Some(d) = spread {
-            line.push_str(&format!("  spread {d:.2e}{}", rel(d)));
+            line.push_str(&format!("  spread {}{}", exp_or_none(d), rel(d)));
         }
         println!("{line}");
     }

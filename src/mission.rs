@@ -1,5 +1,6 @@
 //! Propellant equivalence of an aerobraking pass: what a rocket burn would have had to do to
-//! give the same apoapse change, and what that burn's propellant weighs.
+//! give the same apoapse change, and what that burn's propellant weighs on a spacecraft that
+//! flies **without** the tether (issue 34).
 //!
 //! **Δv equivalent.** The impulsive tangential burn at periapse that takes the centre of mass's
 //! osculating two-body orbit (μ only) from apoapse radius `r_a0` to `r_a1`, the periapse radius
@@ -12,20 +13,30 @@
 //!
 //! (the second form also holds for `r_a = ∞`: the escape speed).
 //!
-//! **Propellant.** The rocket equation for a system of mass `m_sys` (orbiter + probe + tether)
-//! and specific impulse `Isp`, `g0 = 9.80665 m/s²`:
+//! **Propellant.** The alternative to the tether is the same spacecraft without it (no tether,
+//! no deployer) burning the same Δv. With `m_sc` = orbiter + probe its mass after the burn and
+//! `Isp` its specific impulse, `g0 = 9.80665 m/s²`, the rocket equation gives the propellant it
+//! must carry into the burn:
 //!
 //! ```text
-//! m_prop = m_sys (1 − exp(−Δv / (Isp g0)))
+//! m_prop = m_sc (exp(Δv / (Isp g0)) − 1)
 //! ```
 //!
-//! `m_sys` is the mass after the burn plus the propellant burnt, i.e. the mass the vehicle
-//! would have carried into the manoeuvre — the propellant a tether saves. The **mass benefit**
-//! is `m_prop − m_tether`: positive when the tether weighs less than the propellant it replaces.
+//! The **mass benefit** is `m_prop − m_tether − m_deployer`: positive when the tether and its
+//! deployer (`mission.deployer_mass_kg`, default 0) weigh less than the propellant they replace.
+//!
+//! *Change of meaning (issue 34).* Before, the propellant was `m_sys (1 − exp(−Δv/(Isp g0)))`
+//! with `m_sys` = orbiter + probe + tether: the tether's own mass was counted as mass the rocket
+//! had to push, so a heavier tether "saved" more propellant. The comparison a designer makes is
+//! with the spacecraft that has no tether; the columns now give that.
 //!
 //! The run reports these in `delta_v_equivalent_m_per_s`, `propellant_mass_equivalent_kg` and
-//! `mass_benefit_kg` (NaN when the run did not end ok: there is no completed manoeuvre), with
+//! `mass_benefit_kg` (null when the run did not end ok: there is no completed manoeuvre), with
 //! `Isp` from the scene key `mission.isp_s` (default [`DEFAULT_ISP_S`]).
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{SpecError, check};
 
 /// Standard gravity g0 [m/s²] (the definition of Isp in seconds).
 pub const G0: f64 = 9.80665;
@@ -47,11 +58,54 @@ pub fn delta_v_equivalent(mu: f64, r_p: f64, r_a0: f64, r_a1: f64) -> f64 {
     periapse_speed(mu, r_p, r_a0) - periapse_speed(mu, r_p, r_a1)
 }
 
-/// Propellant [kg] a rocket of specific impulse `isp_s` burns to give `delta_v` to a system of
-/// initial mass `m_sys`: `m_prop = m_sys (1 − exp(−Δv / (Isp g0)))` (Tsiolkovsky; negative for
-/// a negative Δv).
-pub fn propellant_mass(m_sys: f64, delta_v: f64, isp_s: f64) -> f64 {
-    -m_sys * (-delta_v / (isp_s * G0)).exp_m1()
+/// Propellant [kg] a rocket of specific impulse `isp_s` burns to give `delta_v` to a
+/// spacecraft whose mass after the burn is `m_final`: `m_prop = m_final (exp(Δv / (Isp g0)) − 1)`
+/// (Tsiolkovsky; negative for a negative Δv).
+pub fn propellant_mass(m_final: f64, delta_v: f64, isp_s: f64) -> f64 {
+    m_final * (delta_v / (isp_s * G0)).exp_m1()
+}
+
+/// `[mission]`: the rocket the tether is compared with and the mass the tether system costs
+/// besides the tether ([`Equivalence::of`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MissionSpec {
+    /// Specific impulse of the engine that would otherwise lower the apoapse [s] (default
+    /// [`DEFAULT_ISP_S`] = 320 s, a storable bipropellant engine).
+    #[serde(default = "default_isp")]
+    pub isp_s: f64,
+    /// Mass of the tether's deployer (reel, brake, cutter, structure) [kg], counted with the
+    /// tether in `mass_benefit_kg` (default 0: the tether alone).
+    #[serde(default)]
+    pub deployer_mass_kg: f64,
+}
+
+fn default_isp() -> f64 {
+    DEFAULT_ISP_S
+}
+
+impl Default for MissionSpec {
+    fn default() -> Self {
+        MissionSpec {
+            isp_s: default_isp(),
+            deployer_mass_kg: 0.0,
+        }
+    }
+}
+
+impl MissionSpec {
+    /// Checks `isp_s` > 0 and `deployer_mass_kg` ≥ 0 (finite); errors name `mission.KEY`.
+    pub fn validate(&self) -> Result<(), SpecError> {
+        check::positive("mission.isp_s", self.isp_s)?;
+        if !(self.deployer_mass_kg.is_finite() && self.deployer_mass_kg >= 0.0) {
+            return Err(SpecError::new(
+                "mission.deployer_mass_kg",
+                self.deployer_mass_kg,
+                "a finite mass >= 0 kg",
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// The three equivalence columns of a run.
@@ -61,7 +115,7 @@ pub struct Equivalence {
     pub delta_v: f64,
     /// [`propellant_mass`] [kg].
     pub propellant_mass: f64,
-    /// Propellant mass − tether mass [kg].
+    /// Propellant mass − tether mass − deployer mass [kg].
     pub mass_benefit: f64,
 }
 
@@ -74,15 +128,16 @@ impl Equivalence {
     };
 
     /// The equivalence of an apoapse change `r_a0 → r_a1` at periapse radius `r_p` for a
-    /// system of mass `m_sys` carrying a tether of `m_tether`, with `isp_s`. NaN (every value)
-    /// when a radius is not finite and positive (`r_a1 = ∞` is allowed: an escape).
+    /// spacecraft of `m_spacecraft` (orbiter + probe) whose tether system (tether and deployer)
+    /// weighs `m_tether_system`, with `isp_s`. NaN (every value) when a radius is not finite
+    /// and positive (`r_a1 = ∞` is allowed: an escape).
     pub fn of(
         mu: f64,
         r_p: f64,
         r_a0: f64,
         r_a1: f64,
-        m_sys: f64,
-        m_tether: f64,
+        m_spacecraft: f64,
+        m_tether_system: f64,
         isp_s: f64,
     ) -> Equivalence {
         let ok = |r: f64| r > 0.0 && !r.is_nan();
@@ -90,11 +145,11 @@ impl Equivalence {
             return Equivalence::NONE;
         }
         let dv = delta_v_equivalent(mu, r_p, r_a0, r_a1);
-        let m = propellant_mass(m_sys, dv, isp_s);
+        let m = propellant_mass(m_spacecraft, dv, isp_s);
         Equivalence {
             delta_v: dv,
             propellant_mass: m,
-            mass_benefit: m - m_tether,
+            mass_benefit: m - m_tether_system,
         }
     }
 }
@@ -139,22 +194,47 @@ mod tests {
 
     #[test]
     fn rocket_equation_by_hand() {
-        // Δv = Isp g0 ln 2 = 320 · 9.80665 · 0.693147 = 2175.18 m/s halves the mass:
-        // 1000 kg burn 500 kg.
+        // Δv = Isp g0 ln 2 = 320 · 9.80665 · 0.693147 = 2175.18 m/s doubles the mass: a 1000 kg
+        // spacecraft carries 1000 kg of propellant into the burn.
         let dv = 320.0 * G0 * std::f64::consts::LN_2;
-        assert!((propellant_mass(1000.0, dv, 320.0) - 500.0).abs() < 1e-9);
-        // Δv = 36.53 m/s, Isp 320 s, 1547.4 kg: 1 − exp(−36.53/3138.128) = 1 − exp(−0.0116407)
-        // = 0.0115732 → 17.908 kg.
-        let m = propellant_mass(1547.4, 36.53, 320.0);
-        assert!((m - 17.908).abs() < 0.002, "{m}");
-        assert_eq!(propellant_mass(1547.4, 0.0, 320.0), 0.0);
-        assert!(propellant_mass(1547.4, -36.53, 320.0) < -m);
+        assert!((propellant_mass(1000.0, dv, 320.0) - 1000.0).abs() < 1e-9);
+        // The designer's pick of issue 34: Δv 252 m/s, Isp 320 s, orbiter + probe 1500 kg:
+        // exp(252 / 3138.128) − 1 = exp(0.0803027) − 1 = 0.0836147 → 125.42 kg (the issue's
+        // "~116-125 kg"; the old convention with the 1075 kg tether aboard gave 199 kg).
+        let m = propellant_mass(1500.0, 252.0, 320.0);
+        assert!((m - 125.42).abs() < 0.01, "{m}");
+        // Δv = 36.53 m/s, Isp 320 s, 1500 kg: exp(0.0116407) − 1 = 0.0117087 → 17.563 kg.
+        let m = propellant_mass(1500.0, 36.53, 320.0);
+        assert!((m - 17.563).abs() < 0.001, "{m}");
+        assert_eq!(propellant_mass(1500.0, 0.0, 320.0), 0.0);
+        assert!(propellant_mass(1500.0, -36.53, 320.0) > -m);
+    }
+
+    #[test]
+    fn mission_settings_are_validated() {
+        assert!(MissionSpec::default().validate().is_ok());
+        let bad = MissionSpec {
+            deployer_mass_kg: -1.0,
+            ..MissionSpec::default()
+        };
+        assert_eq!(bad.validate().unwrap_err().key, "mission.deployer_mass_kg");
+        let bad = MissionSpec {
+            isp_s: 0.0,
+            ..MissionSpec::default()
+        };
+        assert_eq!(bad.validate().unwrap_err().key, "mission.isp_s");
     }
 
     #[test]
     fn equivalence_combines_and_rejects_missing_radii() {
-        let e = Equivalence::of(MU, 3.597e6, 13.397e6, 12.397e6, 1547.4, 47.4, 320.0);
+        let e = Equivalence::of(MU, 3.597e6, 13.397e6, 12.397e6, 1500.0, 47.4, 320.0);
         assert!((e.delta_v - 36.521).abs() < 0.001);
+        // 1500 kg (exp(36.521 / 3138.128) − 1) = 17.559 kg.
+        assert!(
+            (e.propellant_mass - 17.559).abs() < 0.001,
+            "{}",
+            e.propellant_mass
+        );
         assert!((e.mass_benefit - (e.propellant_mass - 47.4)).abs() < 1e-12);
         for (rp, ra0, ra1) in [
             (f64::NAN, 13.397e6, 12.397e6),

@@ -284,7 +284,7 @@ impl Target {
             f(
                 "mass_benefit_at_target_kg",
                 "kg",
-                "mass_benefit_kg (propellant equivalent - tether mass) of the run at periapse_for_target_m",
+                "mass_benefit_kg (propellant of the spacecraft without the tether - tether - deployer) of the run at periapse_for_target_m",
             ),
             ColumnSpec::new(
                 "status",

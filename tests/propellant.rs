@@ -1,6 +1,9 @@
-//! Propellant equivalence columns (issue 18 item 1) on a real run: the columns agree with the
-//! formula applied to the run's own apoapse/periapse columns, `mission.isp_s` changes only the
+//! Propellant equivalence columns (issue 18 item 1, the convention of issue 34: the spacecraft
+//! without the tether) on a real run: the columns agree with the formula applied to the run's
+//! own apoapse/periapse columns, a deployer's mass lowers only the benefit, `mission.isp_s` changes only the
 //! propellant, a failed run gives NaN, and a bad `mission.isp_s` is an error naming the key.
+
+mod campaign_common;
 
 use std::process::Command;
 
@@ -53,18 +56,24 @@ fn columns_follow_the_formula_on_the_runs_own_apsides() {
     assert!(dv > 0.0);
     // The altitudes round-trip through r_ref: 1e-9 relative is far below any physics.
     assert!((s.delta_v_equivalent - dv).abs() < 1e-9 * dv, "{dv}");
-    let m_sys = 1000.0 + 500.0 + s.tether_mass; // orbiter + probe + tether of the paper scene
+    // The spacecraft without the tether: orbiter + probe of the paper scene (issue 34).
+    let m_sc = 1000.0 + 500.0;
     let m_sum: f64 = scene.masses.iter().sum();
-    assert!((m_sum - m_sys).abs() < 1e-9 * m_sys);
-    let m_prop = m_sys * (1.0 - (-dv / (320.0 * G0)).exp());
+    assert!((m_sum - (m_sc + s.tether_mass)).abs() < 1e-9 * m_sum);
+    let m_prop = m_sc * ((dv / (320.0 * G0)).exp() - 1.0);
     assert!((s.propellant_mass_equivalent - m_prop).abs() < 1e-9 * m_prop);
-    assert_eq!(s.mass_benefit, s.propellant_mass_equivalent - s.tether_mass);
+    assert!((s.mass_benefit - (m_prop - s.tether_mass)).abs() < 1e-9 * m_prop);
+
+    // A deployer's mass is paid with the tether: the benefit drops by it, nothing else moves.
+    let (_, dep) = short_paper(&[("mission.deployer_mass_kg", "25.0")]);
+    assert_eq!(dep.propellant_mass_equivalent, s.propellant_mass_equivalent);
+    assert!((dep.mass_benefit - (s.mass_benefit - 25.0)).abs() < 1e-9 * m_prop);
 
     // A better engine needs less propellant for the same Δv; the trajectory is unchanged.
     let (_, hi) = short_paper(&[("mission.isp_s", "450.0")]);
     assert_eq!(hi.apoapse_end, s.apoapse_end);
     assert_eq!(hi.delta_v_equivalent, s.delta_v_equivalent);
-    let m450 = m_sys * (1.0 - (-dv / (450.0 * G0)).exp());
+    let m450 = m_sc * ((dv / (450.0 * G0)).exp() - 1.0);
     assert!((hi.propellant_mass_equivalent - m450).abs() < 1e-9 * m450);
     assert!(hi.propellant_mass_equivalent < s.propellant_mass_equivalent);
 }
@@ -99,6 +108,10 @@ fn bad_isp_is_rejected_naming_the_key() {
         // The option as given (issue 16 class 7).
         ("mission.isp_s=-1", "`--set mission.isp_s`"),
         ("mission.isp=300", "isp"),
+        (
+            "mission.deployer_mass_kg=-5",
+            "`--set mission.deployer_mass_kg`",
+        ),
     ] {
         let o = Command::new(env!("CARGO_BIN_EXE_aerotether"))
             .args([
@@ -119,4 +132,49 @@ fn bad_isp_is_rejected_naming_the_key() {
     // The default is documented as 320 s.
     let spec = SceneSpec::from_toml_str(&text).unwrap();
     assert_eq!(spec.mission.isp_s, 320.0);
+}
+
+/// Issue 34 acceptance: on every ok row of a ready table (`campaigns/ci_small.toml`, 8 runs of
+/// the paper system) the columns follow the convention of the spacecraft without the tether,
+/// computed here from the row's own columns.
+#[test]
+fn every_ok_row_of_a_ready_table_follows_the_formula() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ci_small");
+    let spec = format!("{}/campaigns/ci_small.toml", env!("CARGO_MANIFEST_DIR"));
+    let o = campaign_common::campaign(std::path::Path::new(&spec), &out, &[]);
+    assert!(o.status.success(), "{}", campaign_common::stderr(&o));
+    let rows = campaign_common::read_rows(&out);
+    assert_eq!(rows.len(), 8);
+    let status = rows.strings("status");
+    let (dv, prop, benefit) = (
+        rows.floats("delta_v_equivalent_m_per_s"),
+        rows.floats("propellant_mass_equivalent_kg"),
+        rows.floats("mass_benefit_kg"),
+    );
+    let (m_o, m_p, m_t) = (
+        rows.floats("orbiter_mass_kg"),
+        rows.floats("probe_mass_kg"),
+        rows.floats("tether_mass_kg"),
+    );
+    let mut ok = 0;
+    for i in 0..rows.len() {
+        if status[i] != "ok" {
+            continue;
+        }
+        ok += 1;
+        let want = (m_o[i] + m_p[i]) * ((dv[i] / (320.0 * G0)).exp() - 1.0);
+        assert!(
+            (prop[i] - want).abs() <= 1e-9 * want.abs(),
+            "row {i}: {} vs {want}",
+            prop[i]
+        );
+        let b = want - m_t[i];
+        assert!(
+            (benefit[i] - b).abs() <= 1e-9 * b.abs().max(1.0),
+            "row {i}: {} vs {b}",
+            benefit[i]
+        );
+    }
+    assert!(ok >= 6, "only {ok} ok rows");
 }

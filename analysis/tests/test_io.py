@@ -88,7 +88,7 @@ def test_display_scale():
         ("exit_1000s_complete", "", "run reached exit + 1000 s"),
         ("delta_v_equivalent_m_per_s", "m/s", "equivalent Δv [m/s]"),
         ("propellant_mass_equivalent_kg", "kg", "equivalent propellant mass [kg]"),
-        ("mass_benefit_kg", "kg", "mass benefit (propellant − tether) [kg]"),
+        ("mass_benefit_kg", "kg", "mass benefit (propellant without tether − tether − deployer) [kg]"),
         ("delta_apoapse_m_error_est", "m", "Δ apoapse error estimate [km]"),
         ("peak_strain_exit_300s_spread", "-", "peak strain to exit + 300 s spread (±1 mm periapse) [-]"),
         ("min_probe_altitude_m_spread", "m", "min probe altitude spread (±1 mm periapse) [km]"),

@@ -160,8 +160,8 @@ pub struct ObserveConfig<'s> {
     pub snap_windows_s: Vec<f64>,
     /// Tether mass [kg] (the mass benefit of the propellant equivalence).
     pub tether_mass: f64,
-    /// Specific impulse of the rocket the propellant equivalence compares with [s].
-    pub isp_s: f64,
+    /// The rocket the propellant equivalence compares with, and the deployer's mass.
+    pub mission: &'s crate::mission::MissionSpec,
 }
 
 /// Every observer of a run, called in a fixed order.

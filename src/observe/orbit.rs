@@ -15,7 +15,7 @@ pub struct OrbitObserver {
     masses: Vec<f64>,
     r_ref: f64,
     tether_mass: f64,
-    isp_s: f64,
+    mission: crate::mission::MissionSpec,
     start: Option<Apsides>,
     rate_start: f64,
 }
@@ -36,7 +36,7 @@ impl OrbitObserver {
             masses: c.masses.to_vec(),
             r_ref: c.altitude_reference_radius,
             tether_mass: c.tether_mass,
-            isp_s: c.isp_s,
+            mission: c.mission.clone(),
             start: None,
             rate_start: f64::NAN,
         }
@@ -68,18 +68,19 @@ impl Observer for OrbitObserver {
         out.periapse_end = end.periapse_radius - self.r_ref;
         out.tether_rate_start = self.rate_start;
         out.tether_rate_end = line_rate(last.x, last.v);
-        // The burn at the start orbit's periapse radius that gives the same apoapse change;
-        // `m_sys` = orbiter + probe + tether = the sum of the node masses. Not applicable
-        // (NaN, the table's convention) when the run did not end ok.
+        // The burn at the start orbit's periapse radius that gives the same apoapse change, by
+        // the spacecraft without its tether: orbiter + probe = the node masses less the
+        // tether's; the tether system is the tether and its deployer. Not applicable (NaN, the
+        // table's convention) when the run did not end ok.
         let eq = match self.start {
             Some(a) if out.status == Status::Ok => Equivalence::of(
                 self.gm,
                 a.periapse_radius,
                 a.apoapse_radius,
                 end.apoapse_radius,
-                self.masses.iter().sum(),
-                self.tether_mass,
-                self.isp_s,
+                self.masses.iter().sum::<f64>() - self.tether_mass,
+                self.tether_mass + self.mission.deployer_mass_kg,
+                self.mission.isp_s,
             ),
             _ => Equivalence::NONE,
         };

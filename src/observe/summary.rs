@@ -24,6 +24,16 @@ pub enum Status {
 }
 
 impl Status {
+    /// Every status a run can end with, in declaration order.
+    pub const ALL: [Status; 6] = [
+        Status::Ok,
+        Status::Diverged,
+        Status::CorrectorFailed,
+        Status::SurfaceImpact,
+        Status::EnergyGrowth,
+        Status::SlackChatter,
+    ];
+
     /// Name used in tables.
     pub fn as_str(self) -> &'static str {
         match self {

@@ -155,7 +155,7 @@ pub fn observe_config(scene: &Scene, aero_active: bool) -> ObserveConfig<'_> {
         timeseries_every: scene.timeseries_every,
         snap_windows_s: scene.snap_windows_s.clone(),
         tether_mass: scene.tether_mass,
-        isp_s: scene.isp_s,
+        mission: &scene.mission,
     }
 }
 

@@ -114,9 +114,9 @@ pub struct Scene {
     pub snap_windows_s: Vec<f64>,
     /// Initial osculating period of the centre of mass [s].
     pub period: f64,
-    /// Specific impulse of the rocket the propellant equivalence compares with [s]
-    /// (`mission.isp_s`).
-    pub isp_s: f64,
+    /// The rocket the propellant equivalence compares with and the deployer's mass
+    /// (`[mission]`, [`crate::mission`]).
+    pub mission: crate::mission::MissionSpec,
     /// The error estimate, accuracy target and replicas the run asks for
     /// ([`crate::run::assess`]).
     pub assess: AssessSettings,
@@ -262,7 +262,7 @@ impl Scene {
             timeseries_every: spec.output.timeseries_every,
             snap_windows_s: spec.run.snap_windows_s.clone(),
             period,
-            isp_s: spec.mission.isp_s,
+            mission: spec.mission.clone(),
             assess: AssessSettings {
                 estimate: spec.integrator.error_estimate,
                 accuracy: spec.integrator.accuracy_target(),

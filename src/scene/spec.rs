@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::campaign::spec::deserialize_at;
 use crate::error::SpecError;
+pub use crate::mission::MissionSpec;
 use crate::stepper::config::IntegratorSpec;
 
 /// A whole scene: planet, models, bodies, tether, orbit, integrator and what to record.
@@ -432,29 +433,6 @@ pub struct OutputSpec {
     pub timeseries_every: u32,
 }
 
-/// The rocket the tether is compared with: the `propellant_mass_equivalent_kg` column is
-/// `m_sys (1 − exp(−Δv / (isp_s g0)))` ([`crate::mission`]).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MissionSpec {
-    /// Specific impulse of the engine that would otherwise lower the apoapse [s] (default
-    /// [`crate::mission::DEFAULT_ISP_S`] = 320 s, a storable bipropellant engine).
-    #[serde(default = "default_isp")]
-    pub isp_s: f64,
-}
-
-fn default_isp() -> f64 {
-    crate::mission::DEFAULT_ISP_S
-}
-
-impl Default for MissionSpec {
-    fn default() -> Self {
-        MissionSpec {
-            isp_s: default_isp(),
-        }
-    }
-}
-
 /// The error for a campaign, sizing or target file given where a scene is expected (issue 16,
 /// class 7), if `text` is one: it has a campaign's top-level keys.
 fn campaign_given(text: &str) -> Option<SpecError> {
@@ -534,7 +512,7 @@ impl SceneSpec {
         self.validate_orbit()?;
         self.integrator.validate()?;
         self.validate_run()?;
-        crate::error::check::positive("mission.isp_s", self.mission.isp_s)
+        self.mission.validate()
     }
 
     /// `[planet]`, `[atmosphere]`, `[orbiter]` and `[probe]`.

@@ -126,7 +126,7 @@ pub static SUMMARY_COLUMNS: &[SummaryColumn] = &[
         "status",
         Utf8,
         "",
-        "ok, diverged, corrector_failed, surface_impact or energy_growth",
+        "ok, diverged, corrector_failed, surface_impact, energy_growth or slack_chatter; in a campaign also invalid_parameters (the row's parameters make no valid scene) or panic",
         |s| s.status.as_str().to_string()
     ),
     col!(
@@ -303,14 +303,14 @@ pub static SUMMARY_COLUMNS: &[SummaryColumn] = &[
         "propellant_mass_equivalent_kg",
         F64,
         "kg",
-        "propellant of that burn: m_sys (1 - exp(-dv / (mission.isp_s g0))), m_sys = orbiter + probe + tether, g0 = 9.80665 m/s^2 (null unless status ok)",
+        "propellant the spacecraft without the tether burns for that dv: m_sc (exp(dv / (mission.isp_s g0)) - 1), m_sc = orbiter + probe, g0 = 9.80665 m/s^2 (since issue 34; before, m_sys (1 - exp(-dv/(Isp g0))) with the tether aboard; null unless status ok)",
         |s| s.propellant_mass_equivalent
     ),
     col!(
         "mass_benefit_kg",
         F64,
         "kg",
-        "propellant_mass_equivalent_kg - tether_mass_kg: mass the tether saves (null unless status ok)",
+        "propellant_mass_equivalent_kg - tether_mass_kg - mission.deployer_mass_kg: mass the tether system saves on this pass (null unless status ok)",
         |s| s.mass_benefit
     ),
     col!(
