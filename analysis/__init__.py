@@ -23,6 +23,8 @@ Modules
     ``python -m analysis.precision DIR``: work-precision plot and fastest-method table.
 ``analysis.stability``
     ``python -m analysis.stability DIR``: stable/unstable map over Omega x rho_b.
+``analysis.montecarlo``
+    Monte-Carlo answers per design: samples grouped by grid point, Clopper–Pearson verdicts.
 ``analysis.examples``
     Query examples used in the README (lightest design under a strain bound).
 """
@@ -30,6 +32,7 @@ Modules
 __all__ = [
     "examples",
     "io",
+    "montecarlo",
     "precision",
     "report",
     "stability",

@@ -20,6 +20,14 @@ every numerical setting":
    undecided, so it is never recommended;
 5. the passing designs sorted by ``tether_mass_kg``, the first is the answer.
 
+A Monte-Carlo table (``montecarlo.is_monte_carlo_table``) is grouped by grid point instead:
+the design is ``montecarlo.design_columns`` (no ``sample``, no dispersed column), a sample
+fails unless its verdict is pass, and a grid point passes when the one-sided Clopper–Pearson
+upper bound of its failure probability is below ``max_failure_probability`` (default 0.05 at
+95 %; ``montecarlo.grid_point_verdict``); a design passes when all its grid points do.  The
+answer then adds ``grid_points``, ``failures`` (failing samples) and ``max_failure_upper``, and
+its ``discretisation_spread`` is None (samples at different settings are different draws).
+
 Both functions return a dict with the design columns, ``tether_mass_kg``,
 ``peak_column`` (the survival peak used), ``max_peak_strain`` and ``max_error_est``
 (largest over the design's runs; the error estimate is 0.0 when the table has none),
@@ -37,23 +45,28 @@ from pathlib import Path
 
 import numpy as np
 
+from . import montecarlo as mc
 from . import quantities as qn
 
 DEFAULT_EVERY = ("periapse_altitude_m",)
 
 
-def _varied(directory) -> list[str] | None:
+def _meta(directory) -> dict:
     path = Path(directory) / "campaign.json"
-    if not path.is_file():
-        return None
-    listed = json.loads(path.read_text()).get("varied")
+    return json.loads(path.read_text()) if path.is_file() else {}
+
+
+def _varied(directory) -> list[str] | None:
+    listed = _meta(directory).get("varied")
     if listed is None:
         return None
     return list(listed.keys()) if isinstance(listed, dict) else list(listed)
 
 
-def _plan(columns, varied, every) -> tuple[str, list[str], list[str], list[str]]:
-    """(peak column, design columns, ``every`` columns present, varied numerical settings)."""
+def _plan(columns, varied, every, runs=None) -> tuple[str, list[str], list[str], list[str]]:
+    """(peak column, design columns, ``every`` columns present, varied numerical settings);
+    for a Monte-Carlo table (``runs`` given) the design columns are
+    ``montecarlo.design_columns``: no ``sample``, no dispersed column."""
     cols = list(columns)
     peak = qn.survival_peak_column(cols)
     if peak is None:
@@ -65,7 +78,10 @@ def _plan(columns, varied, every) -> tuple[str, list[str], list[str], list[str]]
         columns = cols
 
     over = [c for c in every if c in cols]
-    design = [c for c in qn.design_keys(_Cols, varied) if c not in over]
+    if runs is not None and mc.is_monte_carlo_table(runs):
+        design = [c for c in mc.design_columns(runs, varied) if c not in over]
+    else:
+        design = [c for c in qn.design_keys(_Cols, varied) if c not in over]
     if not design:
         raise KeyError("runs have no physical design columns")
     settings = [c for c in qn.NUMERICAL_SETTINGS if c in cols]
@@ -80,13 +96,19 @@ def _plain(v):
     return v.item() if hasattr(v, "item") else v
 
 
-def lightest_design_polars(directory, limit: float = 0.02, every=DEFAULT_EVERY) -> dict | None:
+def lightest_design_polars(directory, limit: float = 0.02, every=DEFAULT_EVERY,
+                           max_failure_probability=None, confidence=None) -> dict | None:
+    """The lightest passing design of a campaign directory, in polars (module docstring);
+    ``max_failure_probability`` / ``confidence`` set the Monte-Carlo rule (default
+    campaign.json's keys, else 0.05 at 95 %)."""
     import polars as pl
 
     from .io import read_runs
 
     runs = qn.nan_to_null(read_runs(directory))
-    peak, design, over, settings = _plan(runs.columns, _varied(directory), every)
+    risk = mc.risk_from(_meta(directory), max_failure_probability, confidence)
+    varied = _varied(directory)
+    peak, design, over, settings = _plan(runs.columns, varied, every, runs)
     err_col = qn.error_column(peak)
     w = qn.window_of(peak)
     flag = qn.window_complete(w) if w is not None else None
@@ -103,6 +125,14 @@ def lightest_design_polars(directory, limit: float = 0.02, every=DEFAULT_EVERY) 
         pl.Series("_peak", value).fill_nan(None),
         pl.Series("_err", np.abs(err)),
     )
+    monte_carlo = mc.is_monte_carlo_table(runs)
+    if monte_carlo:  # a design is judged on its grid points' failure probability, never a sample
+        samples = runs.get_column("_verdict").to_numpy()
+        grid = mc.grid_point_table(runs, samples, risk, varied).select(mc.GRID_COLUMN, "upper")
+        runs = runs.with_columns(
+            pl.Series("_sample_verdict", samples),
+            pl.Series("_verdict", mc.run_grid_verdicts(runs, samples, risk, varied).astype(str)),
+        ).join(grid.rename({"upper": "_upper"}), on=mc.GRID_COLUMN, how="left")
     varied_settings = [s for s in settings if runs.get_column(s).drop_nulls().n_unique() > 1]
     # discretisation spread: max - min over the numerical settings at one value of `every`
     spread = (
@@ -120,9 +150,14 @@ def lightest_design_polars(directory, limit: float = 0.02, every=DEFAULT_EVERY) 
             pl.col("_err").max().alias("max_error_est"),
             *[pl.col(s).unique().sort().alias(f"_{s}") for s in varied_settings],
             pl.len().alias("runs"),
+            *([pl.col(mc.GRID_COLUMN).n_unique().alias("grid_points"),
+               (pl.col("_sample_verdict") != "pass").sum().alias("failures"),
+               pl.col("_upper").max().alias("max_failure_upper")] if monte_carlo else []),
         )
         .join(spread, on=design, nulls_equal=True)
     )
+    if monte_carlo:  # samples at different settings are different draws: no discretisation spread
+        per_design = per_design.with_columns(pl.lit(None, pl.Float64).alias("discretisation_spread"))
     verdicts = [qn.design_verdict(v) for v in per_design.get_column("_verdict").to_list()]
     best = (
         per_design.with_columns(pl.Series("_design_verdict", verdicts))
@@ -139,15 +174,21 @@ def lightest_design_polars(directory, limit: float = 0.02, every=DEFAULT_EVERY) 
         out[k] = row[k]
     out["numerical_settings"] = {s: list(row[f"_{s}"]) for s in varied_settings}
     out["runs"] = row["runs"]
+    if monte_carlo:
+        for k in ("grid_points", "failures", "max_failure_upper"):
+            out[k] = row[k]
     return out
 
 
-def lightest_design_pandas(directory, limit: float = 0.02, every=DEFAULT_EVERY) -> dict | None:
+def lightest_design_pandas(directory, limit: float = 0.02, every=DEFAULT_EVERY,
+                           max_failure_probability=None, confidence=None) -> dict | None:
+    """``lightest_design_polars`` in pandas: the same rule and the same answer."""
     import pandas as pd
 
     files = sorted((Path(directory) / "runs").glob("*.parquet"))
     runs = pd.concat([pd.read_parquet(f) for f in files], ignore_index=True)
-    peak, design, over, settings = _plan(runs.columns, _varied(directory), every)
+    risk = mc.risk_from(_meta(directory), max_failure_probability, confidence)
+    peak, design, over, settings = _plan(runs.columns, _varied(directory), every, runs)
     err_col = qn.error_column(peak)
     w = qn.window_of(peak)
     flag = qn.window_complete(w) if w is not None else None
@@ -161,6 +202,14 @@ def lightest_design_pandas(directory, limit: float = 0.02, every=DEFAULT_EVERY) 
     runs["_verdict"] = _verdicts(value, err, ok, incomplete, limit)
     runs["_peak"] = value
     runs["_err"] = np.abs(err)
+    monte_carlo = mc.is_monte_carlo_table(runs)
+    if monte_carlo:  # per grid point: failing samples of samples, then the Monte-Carlo verdict
+        counts = runs.groupby(mc.GRID_COLUMN)["_verdict"].agg(
+            failures=lambda v: int((v != "pass").sum()), samples="size")
+        by_grid = {g: mc.grid_point_verdict(r.failures, r.samples, risk) for g, r in counts.iterrows()}
+        runs["_sample_failed"] = (runs["_verdict"] != "pass").astype(int)
+        runs["_verdict"] = runs[mc.GRID_COLUMN].map(lambda g: by_grid[g]["verdict"])
+        runs["_upper"] = runs[mc.GRID_COLUMN].map(lambda g: by_grid[g]["upper"])
     varied_settings = [s for s in settings if runs[s].dropna().nunique() > 1]
     spread = (
         runs.groupby([*design, *over], dropna=False)["_peak"].agg(lambda s: s.max() - s.min())
@@ -174,8 +223,12 @@ def lightest_design_pandas(directory, limit: float = 0.02, every=DEFAULT_EVERY) 
         max_error_est=("_err", "max"),
         runs=("_verdict", "size"),
         **{f"_{s}": (s, lambda v: sorted(_plain(x) for x in v.dropna().unique())) for s in varied_settings},
+        **({"grid_points": (mc.GRID_COLUMN, "nunique"), "failures": ("_sample_failed", "sum"),
+            "max_failure_upper": ("_upper", "max")} if monte_carlo else {}),
     )
     per_design = per_design.join(spread)
+    if monte_carlo:  # as in the polars version: not applicable
+        per_design["discretisation_spread"] = None
     keep = per_design[per_design["verdict"] == "pass"].reset_index()
     if keep.empty:
         return None
@@ -186,6 +239,9 @@ def lightest_design_pandas(directory, limit: float = 0.02, every=DEFAULT_EVERY) 
         out[k] = _plain(row[k])
     out["numerical_settings"] = {s: list(row[f"_{s}"]) for s in varied_settings}
     out["runs"] = _plain(row["runs"])
+    if monte_carlo:
+        for k in ("grid_points", "failures", "max_failure_upper"):
+            out[k] = _plain(row[k])
     return out
 
 

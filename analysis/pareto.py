@@ -3,7 +3,8 @@
 Usage::
 
     python -m analysis.pareto DIR [--safety-factor 1] [--youngs-modulus 124e9]
-                                  [--strength 3.5e9] [--quiet]
+                                  [--strength 3.5e9] [--max-failure-probability 0.05]
+                                  [--confidence 0.95] [--quiet]
 
 Reads the runs of a campaign (``DIR/runs/*.parquet``, see ``analysis.io.read_runs``;
 ``DIR/campaign.json`` for ``varied``) and writes
@@ -49,6 +50,13 @@ Rules:
   over its runs, its mass benefit the median of ``mass_benefit_kg``, its tether mass the
   median of ``tether_mass_kg``; its peak, error and stress are the largest over its runs,
   its margin of safety the smallest: allowable / stress − 1;
+- Monte Carlo (``analysis.montecarlo``: a table with ``grid_index`` and several samples per
+  grid point): a design is a grid point's parameters (never ``sample`` nor a dispersed
+  column), a sample fails unless its run verdict is pass, and a grid point survives when the
+  one-sided Clopper–Pearson upper bound of its failure probability is below
+  ``--max-failure-probability`` (0.05) at ``--confidence`` (0.95), fails when the lower bound
+  reaches it, else is undecided; ``pareto.parquet`` adds ``grid_points``, ``failures`` and
+  ``max_failure_upper``; |Δapoapse| and mass are medians over the samples too;
 - front: the surviving designs that no other surviving design dominates in (tether mass ↓,
   |Δapoapse| ↑): B dominates A when m_B ≤ m_A and |Δa|_B ≥ |Δa|_A with one of them strict.
   Designs with equal mass and |Δapoapse| are all kept.  Undecided designs are drawn apart
@@ -68,6 +76,7 @@ import numpy as np
 import polars as pl
 
 from . import io as aio
+from . import montecarlo as mc
 from . import quantities as qn
 from ._plotting import plt, save
 from .units import axis_label, display_scale
@@ -186,6 +195,10 @@ def aggregate_designs(classified: pl.DataFrame, keys: list[str]) -> pl.DataFrame
             aggs.append(pl.col(s).unique().sort().alias(f"{s}_values"))
     if has_benefit:
         aggs.append(pl.col(BENEFIT).cast(pl.Float64).median().alias(BENEFIT))
+    if "sample_verdict" in classified.columns:  # Monte Carlo (monte_carlo_verdicts)
+        aggs += [pl.col(mc.GRID_COLUMN).n_unique().cast(pl.Int64).alias("grid_points"),
+                 (pl.col("sample_verdict") != "pass").sum().cast(pl.Int64).alias("failures"),
+                 pl.col("failure_upper").max().alias("max_failure_upper")]
     designs = classified.group_by(keys, maintain_order=True).agg(aggs)
     verdicts = [qn.design_verdict(v) for v in designs.get_column("verdict").to_list()]
     return designs.with_columns(pl.Series("verdict", verdicts, dtype=pl.Utf8)).sort([MASS, *keys])
@@ -223,19 +236,41 @@ def fronts(designs: pl.DataFrame) -> pl.DataFrame:
     return designs.with_columns(pl.Series("on_mass_front", on_mass), pl.Series("on_benefit_front", on_benefit))
 
 
+def monte_carlo_verdicts(classified: pl.DataFrame, varied, risk: mc.Risk) -> pl.DataFrame:
+    """A Monte-Carlo table's runs with ``verdict`` replaced by their grid point's Monte-Carlo
+    verdict (``montecarlo.grid_point_table`` of the samples' verdicts: a sample fails unless
+    it passes), ``sample_verdict`` (the run's own) and ``failure_upper`` (the grid point's
+    one-sided Clopper–Pearson upper bound)."""
+    samples = classified.get_column("verdict").to_numpy()
+    grid = mc.grid_point_table(classified, samples, risk, varied).select(
+        mc.GRID_COLUMN, pl.col("upper").alias("failure_upper"))
+    return classified.with_columns(
+        pl.Series("sample_verdict", samples.astype(str)),
+        pl.Series("verdict", mc.run_grid_verdicts(classified, samples, risk, varied).astype(str)),
+    ).join(grid, on=mc.GRID_COLUMN, how="left", maintain_order="left")
+
+
 def pareto(
     runs: pl.DataFrame,
     meta: dict | None = None,
     youngs_modulus: float = DEFAULT_YOUNGS_MODULUS_PA,
     strength: float = DEFAULT_STRENGTH_PA,
     safety_factor: float = DEFAULT_SAFETY_FACTOR,
+    risk: mc.Risk | None = None,
 ) -> tuple[pl.DataFrame, str, list[str]]:
-    """``(designs with front flags, survival peak column, design keys)``."""
+    """``(designs with front flags, survival peak column, design keys)``.  A Monte-Carlo table
+    is grouped by grid point (``analysis.montecarlo``; ``risk`` default
+    ``montecarlo.risk_from(meta)``): a design survives when each of its grid points passes the
+    failure-probability rule, never because one sample does."""
     meta = meta or {}
     classified, peak = classify(runs, youngs_modulus, strength, safety_factor)
     varied = meta.get("varied")
     varied = list(varied.keys()) if isinstance(varied, dict) else varied
-    keys = qn.design_keys(classified, varied)
+    if mc.is_monte_carlo_table(classified):
+        classified = monte_carlo_verdicts(classified, varied, risk or mc.risk_from(meta))
+        keys = mc.design_columns(classified, varied)
+    else:
+        keys = qn.design_keys(classified, varied)
     return fronts(aggregate_designs(classified, keys)), peak, keys
 
 
@@ -246,6 +281,7 @@ def front_table(designs: pl.DataFrame, peak: str, keys: list[str]) -> pl.DataFra
     cols += ["survival_peak", "survival_peak_error_est", "stress_pa", "allowable_stress_pa", "survival_limit",
              "margin_of_safety"]
     cols += [c for c in designs.columns if c.endswith("_values")]
+    cols += [c for c in ("grid_points", "failures", "max_failure_upper") if c in designs.columns]
     cols += ["on_mass_front", "on_benefit_front"]
     out = designs.filter(pl.col("on_mass_front") | pl.col("on_benefit_front")).select(cols)
     return out.with_columns(pl.lit(peak).alias("peak_column")).sort([MASS, *keys])
@@ -260,7 +296,21 @@ def _step_front(ax, x, y, color, label):
     ax.plot(x[order], y[order], "o", color=color, ms=6)
 
 
-def plot_pareto(designs: pl.DataFrame, peak: str, path: Path, safety_factor: float) -> Path:
+def plot_pareto(designs: pl.DataFrame, peak: str, path: Path, safety_factor: float,
+                risk: mc.Risk | None = None) -> Path:
+    """Write ``pareto_figure`` to ``path`` (PNG) and return the path."""
+    fig = pareto_figure(designs, peak, safety_factor, risk)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    save(fig, path)
+    return path
+
+
+def pareto_figure(designs: pl.DataFrame, peak: str, safety_factor: float, risk: mc.Risk | None = None):
+    """The Pareto figure of ``pareto``'s designs: tether mass against |Δapoapse| with the front
+    (left) and, when ``mass_benefit_kg`` exists, the benefit front (right).  ``risk`` given:
+    a Monte-Carlo table, labelled so.  Returns the matplotlib Figure."""
+    monte_carlo = risk is not None and "grid_points" in designs.columns
+    over = "samples, segments, ρ_b" if monte_carlo else "segments, ρ_b"
     has_benefit = BENEFIT in designs.columns and designs.get_column(BENEFIT).drop_nulls().len() > 0
     fig, axes = plt.subplots(1, 2 if has_benefit else 1, figsize=(13 if has_benefit else 7, 5), squeeze=False)
     yf, _ = display_scale(DELTA)
@@ -270,7 +320,7 @@ def plot_pareto(designs: pl.DataFrame, peak: str, path: Path, safety_factor: flo
     lo = designs.get_column("abs_delta_apoapse_min_m").fill_null(np.nan).to_numpy() * yf
     hi = designs.get_column("abs_delta_apoapse_max_m").fill_null(np.nan).to_numpy() * yf
     on_mass = designs.get_column("on_mass_front").to_numpy()
-    ylabel = "|Δ apoapse| [km] (median over segments, ρ_b)"
+    ylabel = f"|Δ apoapse| [km] (median over {over})"
     ax = axes[0][0]
     failed = np.isin(v, ("fail", "run_failed"))
     ax.plot(mass[failed], gain[failed], "x", color="0.75", ms=5, label=f"fails ({failed.sum()})")
@@ -282,7 +332,7 @@ def plot_pareto(designs: pl.DataFrame, peak: str, path: Path, safety_factor: flo
                 label=f"undecided: peak ± error straddles strength / SF ({und.sum()})")
     if on_mass.any():
         ax.vlines(mass[on_mass], lo[on_mass], hi[on_mass], color="tab:red", alpha=0.5, linewidth=3,
-                  label="min–max over segments, ρ_b")
+                  label=f"min–max over {over}")
         _step_front(ax, mass[on_mass], gain[on_mass], "tab:red", f"Pareto front ({on_mass.sum()})")
     ax.set_xlabel(axis_label(MASS))
     ax.set_ylabel(ylabel)
@@ -307,13 +357,13 @@ def plot_pareto(designs: pl.DataFrame, peak: str, path: Path, safety_factor: flo
         ax.set_title("Mass benefit of the surviving designs", fontsize="medium")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize="small")
-    fig.suptitle(
-        f"Pareto front; survival: status ok and E·{peak} < strength / SF (SF = {safety_factor:g}) "
-        "at every segment count and ρ_b"
-    )
-    path.parent.mkdir(parents=True, exist_ok=True)
-    save(fig, path)
-    return path
+    rule = (f"Pareto front; survival: status ok and E·{peak} < strength / SF (SF = {safety_factor:g}) "
+            "at every segment count and ρ_b")
+    if monte_carlo:
+        rule += (f";\nMonte Carlo: P(sample fails) < {risk.max_failure_probability:g} at "
+                 f"{100 * risk.confidence:g} % (one-sided Clopper–Pearson) at every grid point")
+    fig.suptitle(rule)
+    return fig
 
 
 def run(
@@ -322,19 +372,28 @@ def run(
     strength: float = DEFAULT_STRENGTH_PA,
     safety_factor: float = DEFAULT_SAFETY_FACTOR,
     quiet: bool = True,
+    max_failure_probability: float | None = None,
+    confidence: float | None = None,
 ) -> tuple[Path, Path]:
+    """Write ``pareto.parquet`` and ``plots/pareto.png`` of a campaign directory; the last two
+    arguments set the Monte-Carlo rule (default campaign.json's keys, else 0.05 at 95 %)."""
     directory = Path(directory)
     runs = aio.read_runs(directory)
     meta = aio.read_campaign_meta(directory)
-    designs, peak, keys = pareto(runs, meta, youngs_modulus, strength, safety_factor)
+    risk = mc.risk_from(meta, max_failure_probability, confidence)
+    designs, peak, keys = pareto(runs, meta, youngs_modulus, strength, safety_factor, risk)
+    monte_carlo = mc.is_monte_carlo_table(runs)
     table = front_table(designs, peak, keys)
     pq_path = directory / "pareto.parquet"
     table.write_parquet(pq_path)
-    png = plot_pareto(designs, peak, directory / "plots" / "pareto.png", safety_factor)
+    png = plot_pareto(designs, peak, directory / "plots" / "pareto.png", safety_factor,
+                      risk if monte_carlo else None)
     if not quiet:
         verdicts = designs.get_column("verdict").to_list()
         counts = ", ".join(f"{v} {verdicts.count(v)}" for v in qn.DESIGN_VERDICTS)
         rule = verdict_rule(designs, peak, safety_factor, qn.error_column(peak) in runs.columns)
+        if monte_carlo:
+            rule += f"; Monte Carlo per grid point: {risk.describe()}"
         print(f"survival verdicts, {rule}: designs {designs.height}: "
               f"{counts}; on the front: {int(table.get_column('on_mass_front').sum())}")
         print(png)
@@ -352,10 +411,15 @@ def main(argv=None) -> int:
                    help="E [Pa] when the runs have no youngs_modulus_pa column (default 124e9)")
     p.add_argument("--strength", type=float, default=DEFAULT_STRENGTH_PA,
                    help="tensile strength [Pa] when the runs have no tensile_strength_pa column (default 3.5e9)")
+    p.add_argument("--max-failure-probability", type=float, default=None,
+                   help="Monte Carlo: a design's largest failure probability (default 0.05)")
+    p.add_argument("--confidence", type=float, default=None,
+                   help="Monte Carlo: confidence of the one-sided Clopper-Pearson bound (default 0.95)")
     p.add_argument("--quiet", action="store_true")
     a = p.parse_args(argv)
     try:
-        run(a.dir, a.youngs_modulus, a.strength, a.safety_factor, quiet=a.quiet)
+        run(a.dir, a.youngs_modulus, a.strength, a.safety_factor, quiet=a.quiet,
+            max_failure_probability=a.max_failure_probability, confidence=a.confidence)
     except (OSError, KeyError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

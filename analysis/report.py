@@ -51,7 +51,11 @@ Figures (file names):
     ``mc_exceedance.png``                 (Monte Carlo) P(survival peak > strain limit),
                                           P(peak_strain_pass > strain limit),
                                           P(strength exceeded, whole run) with 95 % Wilson
-                                          intervals
+                                          intervals, labelled pooled over the designs when
+                                          the table has several grid points
+    ``mc_design_failure.png``             (Monte-Carlo table, ``analysis.montecarlo``) failure
+                                          probability per grid point with its Clopper–Pearson
+                                          interval, one-sided bound and the risk limit
 
 Error estimates (issue 15): where a plotted column ``y`` has ``{y}_error_est``, the
 strain / Δ apoapse / slack plots draw black error bars (the run's estimate; for grouped x
@@ -74,6 +78,13 @@ verdicts, the accuracy of the rows and every figure with its caption.
   lightest passing design and the lightest tether passing at every periapse, with its
   largest peak, largest estimate, discretisation spread (max − min over the settings) and
   the settings it was checked at, and how many lighter designs are undecided;
+- *Monte Carlo per design* (a table with ``grid_index`` and several samples per grid point,
+  ``analysis.montecarlo``): per grid point the design, samples, failures by kind, p̂ with its
+  two-sided Clopper–Pearson interval, the one-sided upper bound and the verdict against
+  ``max_failure_probability`` (``--max-failure-probability``, ``--confidence``); then the
+  exceedances per grid point.  The survival verdicts' designs are then these designs (the
+  dispersed columns and ``sample`` are not design parameters) and the pooled exceedance
+  table is labelled pooled;
 - *Accuracy of the rows*: rows with ``accuracy_met`` true / false / null, rows with
   ``refinements`` > 0, and per key output (``KEY_OUTPUTS`` and the window peaks) the
   median over ok runs of estimate / |q|, spread / |q| and, per design, (max − min over
@@ -94,6 +105,7 @@ import numpy as np
 import polars as pl
 
 from . import io as aio
+from . import montecarlo as mc
 from . import quantities as qn
 from ._plotting import plt, save
 from .stats import exceedance_probability
@@ -349,11 +361,31 @@ def design_table(runs: pl.DataFrame, meta: dict, every: tuple[str, ...] = ()) ->
     survival peak's largest value ``max_peak`` and estimate ``max_error_est``, its
     ``discretisation_spread`` (largest max − min over the numerical settings at one value
     of ``every``, ok runs), ``settings`` (its runs) and the values of each varied
-    numerical setting (``<setting>_values``).  Sorted by tether mass."""
+    numerical setting (``<setting>_values``).  Sorted by tether mass.
+
+    A Monte-Carlo table (``montecarlo.is_monte_carlo_table``) is grouped by grid point: the
+    design is ``montecarlo.design_columns`` (the dispersed columns and ``sample`` are not
+    part of it), its ``verdict`` is ``design_verdict`` over its grid points' Monte-Carlo
+    verdicts (failure probability against ``montecarlo.risk_from(meta)``), and it adds
+    ``grid_points``, ``failures`` (samples not passing) and ``max_failure_upper`` (largest
+    one-sided upper bound over its grid points)."""
     judged = run_verdicts(runs, meta)
     varied = varied_parameters(runs, meta)
     over = [c for c in every if c in judged.columns]
-    keys = [c for c in qn.design_keys(judged, varied) if c not in over]
+    monte_carlo = mc.is_monte_carlo_table(judged)
+    if monte_carlo:
+        # a design is a grid point's physical parameters, judged on its samples' failure
+        # probability (analysis.montecarlo), never one sample
+        risk = mc.risk_from(meta)
+        keys = [c for c in mc.design_columns(judged, varied) if c not in over]
+        grid = mc.grid_point_table(judged, judged.get_column("verdict").to_numpy(), risk, varied)
+        judged = judged.with_columns(
+            pl.Series("sample_verdict", judged.get_column("verdict")),
+            pl.Series("verdict", mc.run_grid_verdicts(judged, judged.get_column("verdict").to_numpy(), risk,
+                                                      varied).astype(str), dtype=pl.Utf8),
+        ).join(grid.select(mc.GRID_COLUMN, pl.col("upper").alias("__upper")), on=mc.GRID_COLUMN, how="left")
+    else:
+        keys = [c for c in qn.design_keys(judged, varied) if c not in over]
     if not keys:
         return pl.DataFrame()
     column = qn.survival_peak_column(judged.columns)
@@ -383,9 +415,14 @@ def design_table(runs: pl.DataFrame, meta: dict, every: tuple[str, ...] = ()) ->
             pl.col("__err").max().alias("max_error_est"),
             pl.len().cast(pl.Int64).alias("settings"),
             *[pl.col(c).unique().sort().alias(f"{c}_values") for c in settings],
+            *([pl.col(mc.GRID_COLUMN).n_unique().cast(pl.Int64).alias("grid_points"),
+               (pl.col("sample_verdict") != "pass").sum().cast(pl.Int64).alias("failures"),
+               pl.col("__upper").max().alias("max_failure_upper")] if monte_carlo else []),
         )
         .join(spread, on=keys, how="left", nulls_equal=True)
     )
+    if monte_carlo:  # samples at different settings are different draws: no discretisation spread
+        designs = designs.with_columns(pl.lit(None, pl.Float64).alias("discretisation_spread"))
     verdicts = [qn.design_verdict(v) for v in designs.get_column("verdict").to_list()]
     return designs.with_columns(pl.Series("verdict", verdicts, dtype=pl.Utf8)).sort(
         ["tether_mass_kg", *keys], nulls_last=True
@@ -628,13 +665,27 @@ def plan_report(runs: pl.DataFrame, meta: dict, units: dict | None = None) -> li
                 )
             )
         table = exceedance_table(runs, meta)
+        grid_points = runs.get_column(mc.GRID_COLUMN).n_unique() if mc.is_monte_carlo_table(runs) else 1
+        pooled = f"pooled over all {grid_points} designs (grid points), " if grid_points > 1 else ""
         if table.height:
             specs.append(
                 PlotSpec(
                     "mc_exceedance.png",
-                    "Probability of exceeding the strain limit (survival peak "
-                    f"`{surv.column}`, in-pass peak) / strength, with 95 % Wilson intervals.",
-                    lambda p, table=table: draw_exceedance(table, p),
+                    f"Probability of exceeding the strain limit (survival peak `{surv.column}`, in-pass "
+                    f"peak) / strength, {pooled}with 95 % Wilson intervals.",
+                    lambda p, table=table, pooled=pooled: draw_exceedance(table, p, pooled=bool(pooled)),
+                )
+            )
+        if mc.is_monte_carlo_table(runs) and surv.column is not None:
+            risk = mc.risk_from(meta)
+            specs.append(
+                PlotSpec(
+                    "mc_design_failure.png",
+                    "Failure probability per design (grid point): failing samples / samples (a sample fails "
+                    f"unless its survival verdict on `{surv.column}` is pass), two-sided "
+                    f"{100 * risk.confidence:g} % Clopper–Pearson interval, risk limit "
+                    f"{risk.max_failure_probability:g} dashed; bar colour = the design's Monte-Carlo verdict.",
+                    lambda p: draw_mc_design_failure(monte_carlo_tables(runs, meta)[0], p, risk, units),
                 )
             )
     return specs
@@ -979,7 +1030,40 @@ def draw_histograms(ok: pl.DataFrame, cols: list[str], path: Path, units: dict, 
     save(fig, path)
 
 
-def draw_exceedance(table: pl.DataFrame, path: Path) -> None:
+VERDICT_COLORS = {"pass": "tab:green", "undecided": "tab:orange", "fail": "tab:red", "run_failed": "tab:gray"}
+
+
+def draw_mc_design_failure(failure: pl.DataFrame, path: Path, risk: mc.Risk, units: dict):
+    """Bars of p̂ = failures / samples per grid point (``montecarlo.grid_point_table``) with the
+    two-sided Clopper–Pearson interval as error bars and the risk limit as a dashed line;
+    returns the Figure."""
+    keys = failure.columns[1:failure.columns.index("runs")]
+    shown = [c for c in keys if failure.get_column(c).n_unique() > 1] or list(keys)
+    p = failure.get_column("p_hat").fill_null(0.0).to_numpy()
+    lo, hi = failure.get_column("lo").to_numpy(), failure.get_column("hi").to_numpy()
+    verdicts = failure.get_column("verdict").to_list()
+    fig, ax = plt.subplots(figsize=(max(4.5, 1.8 * len(p) + 2.0), 4.2))
+    bars = ax.bar(range(len(p)), p, yerr=np.vstack([p - lo, hi - p]), capsize=6,
+                  color=[VERDICT_COLORS.get(v, "tab:blue") for v in verdicts], alpha=0.85)
+    ax.bar_label(bars, labels=[f"{k}/{n}\n{v}" for k, n, v in zip(
+        failure.get_column("failures"), failure.get_column("runs"), verdicts)], padding=3, fontsize=8)
+    ax.plot(range(len(p)), failure.get_column("upper").to_numpy(), "v", color="black", ms=6,
+            label=f"one-sided {100 * risk.confidence:g} % upper bound (judged)")
+    ax.axhline(risk.max_failure_probability, color="black", linestyle="--", linewidth=1.0,
+               label=f"risk limit {risk.max_failure_probability:g}")
+    labels = [_design_text(r, shown, units).replace(", ", "\n") or str(r[mc.GRID_COLUMN])
+              for r in failure.iter_rows(named=True)]
+    ax.set_xticks(range(len(p)), labels, fontsize=8)
+    ax.set_ylabel("failure probability [-]")
+    ax.set_ylim(0, min(1.05, max(float(np.max(hi)) * 1.3, 2 * risk.max_failure_probability)))
+    ax.set_title(f"Failure probability per design, {100 * risk.confidence:g} % Clopper–Pearson interval",
+                 fontsize="medium")
+    ax.legend(fontsize="small")
+    save(fig, path)
+    return fig
+
+
+def draw_exceedance(table: pl.DataFrame, path: Path, pooled: bool = False):
     names = table.get_column("quantity").to_list()
     p = table.get_column("p_hat").fill_nan(0.0).to_numpy()
     lo = table.get_column("lo").to_numpy()
@@ -1003,8 +1087,10 @@ def draw_exceedance(table: pl.DataFrame, path: Path) -> None:
     )
     ax.set_ylabel("probability [-]")
     ax.set_ylim(0, min(1.05, max(float(np.max(hi)) * 1.35, 0.05)))
-    ax.set_title("Exceedance probability, 95 % Wilson interval (ok runs)")
+    ax.set_title("Exceedance probability, 95 % Wilson interval (ok runs"
+                 + (", pooled over all designs)" if pooled else ")"))
     save(fig, path)
+    return fig
 
 
 # --------------------------------------------------------------------------- index
@@ -1042,11 +1128,19 @@ def _lightest_lines(designs: pl.DataFrame, keys: list[str], column: str, units: 
         if row["discretisation_spread"] is not None and any(c.endswith("_values") for c in designs.columns):
             text += f", discretisation spread (max − min over the settings) {row['discretisation_spread']:.2g}"
     checked = [f"`{c[:-7]}` ∈ {{{', '.join(f'{v:g}' for v in row[c])}}}" for c in designs.columns if c.endswith("_values")]
-    text += f"; passes at all {row['settings']} of its runs"
+    if "grid_points" in designs.columns:
+        text += (f"; {row['failures']} of its {row['settings']} samples fail, largest one-sided upper bound "
+                 f"of the failure probability {row['max_failure_upper']:.4g} over its {row['grid_points']} "
+                 "grid point(s)")
+    else:
+        text += f"; passes at all {row['settings']} of its runs"
     if checked:
         text += " (" + ", ".join(checked) + ": numerical settings, not part of the design)"
     lines = [text + "."]
-    if lighter:
+    if lighter and "grid_points" in designs.columns:
+        lines.append(f"  {lighter} lighter design(s) are undecided: the interval of their failure "
+                     "probability straddles the risk limit; more samples would decide them.")
+    elif lighter:
         lines.append(f"  {lighter} lighter design(s) are undecided: their error bars straddle the limit "
                      "at some setting; a finer step or mesh would decide them.")
     return lines
@@ -1063,7 +1157,9 @@ def verdict_section(runs: pl.DataFrame, meta: dict, units: dict) -> list[str]:
     has_err = err_col in runs.columns
     judged = run_verdicts(runs, meta)
     designs = design_table(runs, meta)
-    all_keys = qn.design_keys(judged, varied_parameters(runs, meta))
+    monte_carlo = mc.is_monte_carlo_table(judged)
+    varied = varied_parameters(runs, meta)
+    all_keys = mc.design_columns(judged, varied) if monte_carlo else qn.design_keys(judged, varied)
     # the design text names what varies; constant parameters are the same for every design
     keys = [c for c in all_keys if judged.get_column(c).drop_nulls().n_unique() > 1] or all_keys
     settings = qn.varied_settings(judged)
@@ -1075,8 +1171,15 @@ def verdict_section(runs: pl.DataFrame, meta: dict, units: dict) -> list[str]:
         "below the limit); `run_failed`: status not ok. A design is the set of physical parameters "
         f"({', '.join(f'`{k}`' for k in all_keys) or 'none'}), never the numerical settings"
         + (f" ({', '.join(f'`{c}`' for c in settings)} vary here: discretisation uncertainty)" if settings else "")
-        + "; it passes only if every one of its runs passes, fails if any fails, else it is undecided "
-        "(or `run_failed`). `analysis.pareto` applies the same rule (`quantities.survival_verdicts`) "
+        + ("; it passes only if every one of its runs passes, fails if any fails, else it is undecided "
+           "(or `run_failed`)." if not monte_carlo else
+           f". **Monte Carlo**: the samples of a grid point (`{mc.GRID_COLUMN}`) are one design's draws, "
+           f"never designs (dispersed, not design parameters: "
+           f"{', '.join(f'`{c}`' for c in mc.dispersed_columns(judged, varied)) or 'none'}); a sample fails "
+           f"unless it passes, and {mc.risk_from(meta).describe()} (section \"Monte Carlo per design\"); "
+           "a design passes only if every one of its grid points passes. The runs column counts the "
+           "samples' own verdicts, the designs column the designs' Monte-Carlo verdicts.")
+        + " `analysis.pareto` applies the same rule (`quantities.survival_verdicts`) "
         "against tensile strength / safety factor (as a strain: ÷ E) instead of `strain_limit`, so "
         "its counts differ where a peak ± its error lies between the two limits."
     )
@@ -1098,6 +1201,87 @@ def verdict_section(runs: pl.DataFrame, meta: dict, units: dict) -> list[str]:
                 every, [k for k in keys if k != "periapse_altitude_m"], column, units,
                 "Lightest tether passing at every periapse",
             )
+    return lines
+
+
+def exceedance_flags(runs: pl.DataFrame, meta: dict) -> dict[str, pl.Expr]:
+    """The exceedances of ``exceedance_table`` as per-run boolean expressions, null where the
+    run does not count (not ok, no value, incomplete window): for grouping by grid point."""
+    cols = runs.columns
+    ok = pl.col("status").cast(pl.Utf8) == "ok" if "status" in cols else pl.lit(True)
+    limit = strain_limit(meta)
+    surv = qn.survival_peak_column(cols)
+    flags: dict[str, pl.Expr] = {}
+    if surv is not None:
+        flags["strain_limit_exceeded"] = pl.when(ok).then(pl.col(surv).cast(pl.Float64) > limit)
+        if surv != qn.PASS_PEAK and qn.PASS_PEAK in cols:
+            flags["strain_limit_exceeded_in_pass"] = pl.when(ok).then(pl.col(qn.PASS_PEAK).cast(pl.Float64) > limit)
+    if "strength_exceeded" in cols:
+        flags["strength_exceeded"] = pl.when(ok).then(pl.col("strength_exceeded").cast(pl.Boolean))
+    return flags
+
+
+def monte_carlo_tables(runs: pl.DataFrame, meta: dict) -> tuple[pl.DataFrame, pl.DataFrame]:
+    """``(failure, exceedance)`` per grid point of a Monte-Carlo table: the failure
+    probability of ``montecarlo.grid_point_table`` on the report's run verdicts (survival peak
+    ± estimate against ``strain_limit``) and the exceedances of ``exceedance_flags`` with
+    their two-sided Clopper–Pearson intervals (``montecarlo.exceedance_by_grid_point``, over
+    the ok samples with a value; incomplete windows masked)."""
+    judged = run_verdicts(runs, meta)
+    varied = varied_parameters(runs, meta)
+    risk = mc.risk_from(meta)
+    failure = mc.grid_point_table(judged, judged.get_column("verdict").to_numpy(), risk, varied)
+    values = qn.window_masked(qn.nan_to_null(runs))
+    exceed = mc.exceedance_by_grid_point(values, exceedance_flags(values, meta), risk.confidence, varied)
+    return failure, exceed
+
+
+def _ci(lo, hi) -> str:
+    return f"[{lo:.4g}, {hi:.4g}]"
+
+
+def _p(x) -> str:
+    return "n/a" if x is None or not math.isfinite(x) else f"{x:.4g}"
+
+
+def monte_carlo_section(runs: pl.DataFrame, meta: dict, units: dict) -> list[str]:
+    """``index.md`` for a Monte-Carlo table: per grid point (a design at its numerical
+    settings) the samples, failures by kind, failure probability with its Clopper–Pearson
+    interval and one-sided bound, the Monte-Carlo verdict; then the exceedances per grid
+    point.  Empty for a table that is not Monte Carlo."""
+    if not mc.is_monte_carlo_table(runs):
+        return []
+    risk = mc.risk_from(meta)
+    failure, exceed = monte_carlo_tables(runs, meta)
+    keys = [c for c in failure.columns[1:failure.columns.index("runs")]]
+    shown = [c for c in keys if failure.get_column(c).n_unique() > 1] or keys
+    conf = f"{100 * risk.confidence:g} %"
+
+    def design(r):
+        return _design_text(r, shown, units) or "the one design"
+
+    lines = [
+        "## Monte Carlo per design", "",
+        f"{failure.height} grid point(s) (`{mc.GRID_COLUMN}`), each one design at its numerical settings "
+        "with its samples; dispersed (not design parameters): "
+        f"{', '.join(f'`{c}`' for c in mc.dispersed_columns(runs, varied_parameters(runs, meta))) or 'none'}. "
+        "A sample fails unless its verdict (section \"Survival verdicts\") is pass: fail, undecided, "
+        f"run_failed and no_value all count. p̂ = failures / samples, CI: two-sided {conf} Clopper–Pearson "
+        f"(exact binomial); verdict: {risk.describe()}.", "",
+    ]
+    rows = [[design(r), str(r[mc.GRID_COLUMN]), str(r["runs"]),
+             f"{r['failures']} ({r['fail']} / {r['undecided']} / {r['run_failed']} / {r['no_value']})",
+             _p(r["p_hat"]), _ci(r["lo"], r["hi"]), f"{r['upper']:.4g}", r["verdict"]]
+            for r in failure.iter_rows(named=True)]
+    lines.append(_md_table(
+        ["design", "grid point", "samples", "failures (fail / undecided / run_failed / no value)", "p̂ failure",
+         f"{conf} CI", f"one-sided {conf} upper bound", "verdict"], rows))
+    if exceed.height:
+        lines += ["", f"Exceedances per design, over its ok samples with a value ({conf} Clopper–Pearson; "
+                  "rules as in \"Exceedance probabilities\"):", ""]
+        rows = [[design(r), str(r[mc.GRID_COLUMN]), r["quantity"], str(r["exceeded"]), str(r["runs"]),
+                 _p(r["p_hat"]), _ci(r["lo"], r["hi"])] for r in exceed.iter_rows(named=True)]
+        lines.append(_md_table(["design", "grid point", "quantity", "exceeded", "runs", "p̂", f"{conf} CI"], rows))
     return lines
 
 
@@ -1150,6 +1334,7 @@ def write_index(
     surv = survival(runs, meta)
     varied = varied_parameters(runs, meta)
     title = meta.get("name") or directory.name
+    pooled = mc.is_monte_carlo_table(runs) and runs.get_column(mc.GRID_COLUMN).n_unique() > 1
     parts = [
         f"# Campaign report: {title}",
         "",
@@ -1166,9 +1351,11 @@ def write_index(
         "",
         _md_table(["status", "runs"], [[s, str(n)] for s, n in counts.iter_rows()]),
         "",
-        "## Exceedance probabilities",
+        "## Exceedance probabilities" + (" (pooled over all designs)" if pooled else ""),
         "",
-        "Over ok runs with a value; 95 % Wilson score interval. The strain limit is judged on "
+        ("**Pooled**: all samples of all grid points together, not a design's probability (per "
+         "design: \"Monte Carlo per design\"). " if pooled else "")
+        + "Over ok runs with a value; 95 % Wilson score interval. The strain limit is judged on "
         "the survival peak (the longest complete snap-load window, else the in-pass peak); "
         "runs whose window is incomplete are masked and counted under \"masked\".",
         "",
@@ -1189,7 +1376,10 @@ def write_index(
         )
     else:
         parts.append("No exceedance columns in this campaign.")
-    parts += ["", *verdict_section(runs, meta, units or {}), "", *accuracy_section(runs, meta)]
+    parts += ["", *verdict_section(runs, meta, units or {})]
+    mc_lines = monte_carlo_section(runs, meta, units or {})
+    parts += ["", *mc_lines] if mc_lines else []
+    parts += ["", *accuracy_section(runs, meta)]
     parts += ["", "## Figures", ""]
     parts += [f"- [{s.filename}]({s.filename}): {s.caption}" for s in written]
     parts.append("")
@@ -1201,14 +1391,19 @@ def write_index(
 # --------------------------------------------------------------------------- driver
 
 
-def make_report(directory, out=None, quiet: bool = True) -> list[Path]:
+def make_report(directory, out=None, quiet: bool = True, max_failure_probability: float | None = None,
+                confidence: float | None = None) -> list[Path]:
     """Draw every figure of ``plan_report`` into ``out`` (default ``DIR/plots``)
-    and write ``out/index.md``.  Returns the written PNG paths."""
+    and write ``out/index.md``.  Returns the written PNG paths.  ``max_failure_probability``
+    and ``confidence`` set the Monte-Carlo rule (``montecarlo.risk_from``: default
+    campaign.json's keys, else 0.05 at 95 %)."""
     directory = Path(directory)
-    out = Path(out) if out is not None else directory / "plots"
-    out.mkdir(parents=True, exist_ok=True)
     runs = aio.read_runs(directory)
     meta = aio.read_campaign_meta(directory)
+    risk = mc.risk_from(meta, max_failure_probability, confidence)  # raises on bad input, before writing
+    meta = {**meta, "max_failure_probability": risk.max_failure_probability, "confidence": risk.confidence}
+    out = Path(out) if out is not None else directory / "plots"
+    out.mkdir(parents=True, exist_ok=True)
     try:
         units = aio.column_units(directory)
     except Exception:  # units are only a fallback for labels
@@ -1236,8 +1431,17 @@ def main(argv=None) -> int:
     parser.add_argument("dir", type=Path, help="campaign directory (runs/*.parquet, campaign.json)")
     parser.add_argument("--out", type=Path, default=None, help="output directory (default DIR/plots)")
     parser.add_argument("--quiet", action="store_true", help="do not list the written files")
+    parser.add_argument("--max-failure-probability", type=float, default=None,
+                        help="Monte Carlo: a design's largest failure probability (default 0.05)")
+    parser.add_argument("--confidence", type=float, default=None,
+                        help="Monte Carlo: confidence of the one-sided Clopper-Pearson bound (default 0.95)")
     args = parser.parse_args(argv)
-    make_report(args.dir, args.out, quiet=args.quiet)
+    try:
+        make_report(args.dir, args.out, quiet=args.quiet,
+                    max_failure_probability=args.max_failure_probability, confidence=args.confidence)
+    except (OSError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     return 0
 
 

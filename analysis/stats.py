@@ -118,6 +118,32 @@ def clopper_pearson_interval(k: int, n: int, confidence: float = 0.95) -> tuple[
     return lo, hi
 
 
+def clopper_pearson_upper(k: int, n: int, confidence: float = 0.95) -> float:
+    """One-sided Clopper–Pearson upper bound of a binomial proportion at ``confidence``.
+
+    ``p_u = I⁻¹_c(k + 1, n − k)`` for k < n, 1 for k = n (and for n = 0): the proportion at
+    which k or fewer successes would be seen with probability 1 − c.  At k = 0 it is
+    ``1 − (1 − c)^(1/n)``.  Exact, hence conservative: its coverage is at least c for every
+    true proportion.  This is the bound ``aerotether size`` accepts a design on.
+    """
+    _check(k, n)
+    _z(confidence)  # validates the confidence
+    if k == n:
+        return 1.0
+    return beta_quantile(confidence, k + 1, n - k)
+
+
+def clopper_pearson_lower(k: int, n: int, confidence: float = 0.95) -> float:
+    """One-sided Clopper–Pearson lower bound at ``confidence``: ``I⁻¹_{1−c}(k, n − k + 1)``
+    for k > 0, 0 for k = 0 (and n = 0); at k = n it is ``(1 − c)^(1/n)``.  Symmetric to the
+    upper bound: ``lower(k, n) = 1 − upper(n − k, n)``."""
+    _check(k, n)
+    _z(confidence)
+    if k == 0:
+        return 0.0
+    return beta_quantile(1.0 - confidence, k, n - k + 1)
+
+
 def exceedance_probability(
     k: int, n: int, confidence: float = 0.95, method: str = "wilson"
 ) -> tuple[float, float, float]:
@@ -143,6 +169,8 @@ def exceedance_probability(
 __all__ = [
     "beta_quantile",
     "clopper_pearson_interval",
+    "clopper_pearson_lower",
+    "clopper_pearson_upper",
     "exceedance_probability",
     "regularized_incomplete_beta",
     "wilson_interval",

@@ -534,3 +534,73 @@ def make_accuracy_campaign(directory: Path, with_error: bool = True) -> Path:
     meta = {"name": "synthetic-accuracy", "kind": "grid", "strain_limit": 0.03,
             "varied": ["periapse_altitude_m", "tether_length_m", "tether_diameter_m", "segments", "rho_b"]}
     return write_campaign(directory, rows, meta)
+
+
+# Monte-Carlo campaign with known per-design failure counts (issue 34): 4 grid points (tether
+# diameter, 180 km long) x 100 samples, periapse / density scale / probe mass dispersed.  Each
+# sample is judged on the 1000 s window peak +- its error estimate against 0.03 (campaign.json
+# strain_limit; the tensile strength column is 0.03 x E, so analysis.pareto judges against the
+# same strain).  diameter -> counts of the samples by run verdict; the rest pass (peak 0.015).
+MC_SAMPLES = 100
+MC_LIMIT = 0.03
+MC_DESIGNS = {
+    1.0e-3: {"fail": 36, "undecided": 2, "run_failed": 2},  # 40/100: fails (lower bound >= 0.05)
+    1.5e-3: {"fail": 2, "run_failed": 1},  # 3/100: upper bound 0.0757, lower 0.0082: undecided
+    2.0e-3: {"fail": 1},  # 1/100: upper bound 0.0466 < 0.05: the lightest passing design
+    2.5e-3: {},  # 0/100: passes, heavier
+}
+MC_VERDICTS = {1.0e-3: "fail", 1.5e-3: "undecided", 2.0e-3: "pass", 2.5e-3: "pass"}
+MC_LIGHTEST_DIAMETER = 2.0e-3
+MC_DISPERSED = ("periapse_altitude_m", "density_scale", "probe_mass_kg")
+
+
+def mc_design_failures(diameter: float) -> int:
+    return sum(MC_DESIGNS[diameter].values())
+
+
+def make_mc_design_campaign(directory: Path) -> Path:
+    """The Monte-Carlo table of ``MC_DESIGNS`` (one part file, ``grid_index`` / ``sample`` as
+    the binary writes them).  Failing samples are spread over the sample index (every k-th),
+    so no design's failures are its first samples.  A failing sample: peak 0.04 ± 1e-4; an
+    undecided one 0.029 ± 0.002; a run_failed one status ``surface_impact`` with null values."""
+    rng = np.random.default_rng(34)
+    e_mod = 124e9
+    rows = []
+    for g, (diam, counts) in enumerate(MC_DESIGNS.items()):
+        kinds = ["pass"] * MC_SAMPLES
+        slots = list(range(3, MC_SAMPLES, 1))  # sample indices that take a failure, spread out
+        order = slots[::2] + slots[1::2]
+        i = 0
+        for kind, k in counts.items():
+            for _ in range(k):
+                kinds[order[i]] = kind
+                i += 1
+        for s, kind in enumerate(kinds):
+            peak, err = {"pass": (0.015, 1e-4), "fail": (0.04, 1e-4), "undecided": (0.029, 0.002)}.get(kind, (None, None))
+            failed = kind == "run_failed"
+            rows.append({
+                "run_id": g * MC_SAMPLES + s, "grid_index": g, "sample": s,
+                "status": "surface_impact" if failed else "ok",
+                "periapse_altitude_m": 200e3 + float(rng.normal(0.0, 1e3)),
+                "tether_length_m": 180e3, "tether_diameter_m": diam,
+                "density_scale": float(rng.lognormal(0.0, 0.3)),
+                "probe_mass_kg": 50.0 * float(rng.uniform(0.95, 1.05)),
+                "segments": 24, "rho_b": 0.8,
+                "youngs_modulus_pa": e_mod, "tensile_strength_pa": MC_LIMIT * e_mod,
+                "tether_mass_kg": tether_mass(180e3, diam),
+                "peak_strain": None if failed else 0.5,
+                "peak_strain_pass": None if failed else 0.8 * peak,
+                "peak_strain_exit_1000s": peak, "exit_1000s_complete": None if failed else True,
+                "peak_strain_exit_1000s_error_est": err,
+                "delta_apoapse_m": None if failed else -4e6 * (diam / 2e-3),
+                "min_probe_altitude_m": None if failed else 90e3,
+                "mass_benefit_kg": None if failed else 100.0 - 1e5 * diam,
+            })
+    meta = {
+        "name": "synthetic-mc-designs", "kind": "monte_carlo", "samples": MC_SAMPLES,
+        "grid_points": len(MC_DESIGNS), "strain_limit": MC_LIMIT,
+        "varied": ["tether_diameter_m", *MC_DISPERSED],
+        "axes": [{"path": "tether.diameter_m", "column": "tether_diameter_m"}],
+        "dispersions": [{"column": c} for c in MC_DISPERSED],
+    }
+    return write_campaign(directory, rows, meta)
