@@ -1,19 +1,24 @@
-"""End-to-end check against the real binary.
+"""End-to-end check against the real binary: never skipped.
 
-Skipped unless ``AEROTETHER_BIN`` names an existing executable, e.g.::
+The binary is ``$AEROTETHER_BIN`` when that is set (``scripts/test.sh`` sets it to its own
+``target/test-opt/aerotether``); a value that is not an executable file fails the tests.
+Without it the test builds the binary of the repository this file lives in::
 
     cargo build --profile test-opt --bin aerotether
-    AEROTETHER_BIN=target/test-opt/aerotether python -m pytest analysis -q
 
-Runs ``$AEROTETHER_BIN campaign campaigns/ci_small.toml --out TMP --threads 2 --quiet``
-from the repository root, then ``python -m analysis.report TMP``, and checks
-the figures and the README query examples on that output.
+and fails, with that command in the message, when cargo is missing or the build fails.
+
+Runs ``BIN campaign campaigns/ci_small.toml --out TMP --threads 2 --quiet`` from the
+repository root, then ``python -m analysis.report TMP``, and checks the figures and the README
+query examples on that output.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -29,29 +34,54 @@ from analysis.examples import lightest_design_pandas, lightest_design_polars
 from .conftest import REPO_ROOT
 
 SPEC = "campaigns/ci_small.toml"
+BUILD = ["cargo", "build", "--profile", "test-opt", "--bin", "aerotether"]
 
 
-def _binary() -> Path | None:
-    value = os.environ.get("AEROTETHER_BIN")
-    if not value:
-        return None
+def _how_to() -> str:
+    return (f"build it with `cd {REPO_ROOT} && {' '.join(BUILD)}` and run "
+            f"`AEROTETHER_BIN={REPO_ROOT}/target/test-opt/aerotether python3 -m pytest analysis -q` "
+            "(scripts/test.sh does both)")
+
+
+def _given_binary(value: str) -> Path:
     path = Path(value)
     if not path.is_absolute():
         path = REPO_ROOT / path
-    return path if path.is_file() and os.access(path, os.X_OK) else None
+    if not (path.is_file() and os.access(path, os.X_OK)):
+        pytest.fail(f"AEROTETHER_BIN={value} is not an executable file; {_how_to()}", pytrace=False)
+    return path
 
 
-pytestmark = pytest.mark.skipif(
-    _binary() is None, reason="AEROTETHER_BIN is not set to an existing executable"
-)
+def _built_binary() -> Path:
+    """``cargo build`` of this repository's binary; its path from cargo's artifact message."""
+    if shutil.which("cargo") is None:
+        pytest.fail(f"AEROTETHER_BIN is not set and cargo is not on PATH; {_how_to()}", pytrace=False)
+    print(f"AEROTETHER_BIN is not set: building the binary in {REPO_ROOT}: {' '.join(BUILD)}", file=sys.stderr)
+    res = subprocess.run([*BUILD, "--message-format=json-render-diagnostics"], cwd=REPO_ROOT,
+                         stdout=subprocess.PIPE, text=True, timeout=3600)
+    if res.returncode != 0:
+        pytest.fail(f"`{' '.join(BUILD)}` failed in {REPO_ROOT} (exit {res.returncode}); {_how_to()}",
+                    pytrace=False)
+    for line in res.stdout.splitlines():
+        msg = json.loads(line) if line.startswith("{") else {}
+        if msg.get("reason") == "compiler-artifact" and msg.get("target", {}).get("name") == "aerotether" \
+                and msg.get("executable"):
+            return Path(msg["executable"])
+    pytest.fail(f"`{' '.join(BUILD)}` reported no aerotether executable; {_how_to()}", pytrace=False)
 
 
 @pytest.fixture(scope="module")
-def campaign_dir(tmp_path_factory) -> Path:
+def binary() -> Path:
+    value = os.environ.get("AEROTETHER_BIN")
+    return _given_binary(value) if value else _built_binary()
+
+
+@pytest.fixture(scope="module")
+def campaign_dir(tmp_path_factory, binary) -> Path:
     assert (REPO_ROOT / SPEC).is_file(), f"{SPEC} is missing"
     out = tmp_path_factory.mktemp("real") / "ci_small"
     subprocess.run(
-        [str(_binary()), "campaign", SPEC, "--out", str(out), "--threads", "2", "--quiet"],
+        [str(binary), "campaign", SPEC, "--out", str(out), "--threads", "2", "--quiet"],
         cwd=REPO_ROOT, check=True, timeout=1800,
     )
     subprocess.run(
@@ -103,8 +133,6 @@ REQUIRED_COLUMNS = [
 
 def test_campaign_parquet_schema_metadata_and_readers(campaign_dir):
     """The part files as pyarrow, polars and pandas see them (ci_small: 8 runs)."""
-    import json
-
     import pandas as pd
     import pyarrow as pa
     import pyarrow.dataset as ds
