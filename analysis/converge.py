@@ -429,7 +429,15 @@ def _level_ticks(ax, x: np.ndarray, kind: str) -> None:
 
 
 def plot_convergence(studies: list[Study], seqs: list[Sequence], path: Path) -> Path:
-    """Value and |successive difference| against N and dt, one row per output."""
+    """Write ``convergence_figure`` to ``path`` (PNG); returns the path."""
+    save(convergence_figure(studies, seqs), path)
+    return path
+
+
+def convergence_figure(studies: list[Study], seqs: list[Sequence]):
+    """Value and |successive difference| against N and dt, one row per output (columns: value
+    and difference per direction); the value panel draws the Richardson q∞ as a dashed line
+    and the finest value ± tolerance as a band.  Returns the Figure."""
     outputs = list(dict.fromkeys(s.output for s in studies))
     kinds = [seq.kind for seq in seqs if seq.rows.height >= 2] or [seqs[0].kind if seqs else "N"]
     ncols = 2 * len(kinds)
@@ -494,8 +502,7 @@ def plot_convergence(studies: list[Study], seqs: list[Sequence], path: Path) -> 
                 if flag:
                     ax.set_facecolor("#fff0f0")
     fig.suptitle("Convergence in N (h = 1/N) and dt; ⚠ red = not converged")
-    save(fig, path)
-    return path
+    return fig
 
 
 def run(

@@ -329,7 +329,8 @@ def pareto_figure(designs: pl.DataFrame, peak: str, safety_factor: float, risk: 
     und = v == "undecided"
     if und.any():
         ax.plot(mass[und], gain[und], "D", mfc="none", color="tab:orange", ms=7,
-                label=f"undecided: peak ± error straddles strength / SF ({und.sum()})")
+                label=(f"undecided: failure-probability bounds straddle the risk ({und.sum()})" if monte_carlo
+                       else f"undecided: peak ± error straddles strength / SF ({und.sum()})"))
     if on_mass.any():
         ax.vlines(mass[on_mass], lo[on_mass], hi[on_mass], color="tab:red", alpha=0.5, linewidth=3,
                   label=f"min–max over {over}")
@@ -362,7 +363,7 @@ def pareto_figure(designs: pl.DataFrame, peak: str, safety_factor: float, risk: 
     if monte_carlo:
         rule += (f";\nMonte Carlo: P(sample fails) < {risk.max_failure_probability:g} at "
                  f"{100 * risk.confidence:g} % (one-sided Clopper–Pearson) at every grid point")
-    fig.suptitle(rule)
+    fig.suptitle(rule, y=1.03 if monte_carlo else 0.98)
     return fig
 
 

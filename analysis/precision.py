@@ -277,11 +277,17 @@ def write_fastest_markdown(table: pl.DataFrame, path, interpolate: bool = True) 
 
 
 def plot_work_precision(df: pl.DataFrame, path, levels=DEFAULT_LEVELS, reference: dict | None = None) -> Path:
+    """Write ``work_precision_figure`` to ``path`` (PNG); returns the path."""
+    path = Path(path)
+    save(work_precision_figure(df, levels, reference), path)
+    return path
+
+
+def work_precision_figure(df: pl.DataFrame, levels=DEFAULT_LEVELS, reference: dict | None = None):
     """Error against CPU time (log-log), one line per method. With several scenes:
     rows = scenes, columns = error quantities; with one scene the quantities wrap
     into rows of three. ``reference`` (reference.json) adds the claim floor
-    (grey band) and the chaotic spreads (orange lines)."""
-    path = Path(path)
+    (grey band) and the chaotic spreads (orange lines).  Returns the Figure."""
     scenes = sorted(df.get_column("scene").unique().to_list())
     quantities = error_quantities(df)
     if not quantities:
@@ -361,8 +367,7 @@ def plot_work_precision(df: pl.DataFrame, path, levels=DEFAULT_LEVELS, reference
         fig.legend(list(handles.values()), list(handles.keys()), loc="outside lower center",
                    ncol=min(6, len(handles)), fontsize="small")
     fig.suptitle("Work-precision (dotted: error levels " + ", ".join(f"{lv:g}" for lv in levels) + ")")
-    save(fig, path)
-    return path
+    return fig
 
 
 def reference_markdown(reference: dict | None) -> str:

@@ -107,7 +107,7 @@ import polars as pl
 from . import io as aio
 from . import montecarlo as mc
 from . import quantities as qn
-from ._plotting import plt, save
+from ._plotting import Figure, plt, save
 from .stats import exceedance_probability
 from .units import axis_label, display_scale, format_value, pretty_name
 
@@ -704,7 +704,8 @@ def _values(df: pl.DataFrame, col: str, units: dict) -> np.ndarray:
     return df.get_column(col).cast(pl.Float64).to_numpy() * factor
 
 
-def draw_status_counts(runs: pl.DataFrame, path: Path) -> None:
+def draw_status_counts(runs: pl.DataFrame, path: Path) -> Figure:
+    """Bars of ``status_counts`` (ok green, others red); writes ``path``, returns the Figure."""
     counts = status_counts(runs)
     names = counts.get_column("status").to_list()
     values = counts.get_column("runs").to_list()
@@ -718,6 +719,7 @@ def draw_status_counts(runs: pl.DataFrame, path: Path) -> None:
     ax.set_ylim(0, max(values + [1]) * 1.15)
     ax.set_title(f"Runs by status (total {runs.height})")
     save(fig, path)
+    return fig
 
 
 def draw_against(
@@ -728,7 +730,7 @@ def draw_against(
     units: dict,
     hline: float | None = None,
     title: str = "",
-) -> None:
+) -> Figure:
     """``ycols`` against parameter ``x``.
 
     One value per x: line with markers.  Several runs per x (other parameters
@@ -831,6 +833,7 @@ def draw_against(
     # beside the axes: with error bars and bands the legend is long and would hide the data
     ax.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     save(fig, path)
+    return fig
 
 
 def _relative_note(part: pl.DataFrame, col: str) -> str:
@@ -891,10 +894,10 @@ def _grid_error(df: pl.DataFrame, value: str, err: str | None):
 def draw_strain_heatmap(
     ok: pl.DataFrame, path: Path, units: dict, limit: float, by_periapse: bool,
     column: str = qn.PASS_PEAK, masked: int = 0,
-) -> None:
+) -> Figure:
     """Max of the strain ``column`` (the survival peak, or the in-pass peak) on the
-    (length, diameter) grid; cells are the grid points (equal-width, labelled with
-    their values), red contour = strain limit.  ``ok`` holds the ok runs with
+    (length, diameter) grid, written to ``path``; returns the Figure.  Cells are the grid
+    points (equal-width, labelled with their values), red contour = strain limit.  ``ok`` holds the ok runs with
     incomplete windows already masked (``ok_values``); ``masked`` of them were.
 
     With ``{column}_error_est``: each cell's text adds ± the estimate of its max run, a
@@ -1009,9 +1012,12 @@ def draw_strain_heatmap(
         f"over tether length × diameter ({legend})"
     )
     save(fig, path)
+    return fig
 
 
-def draw_histograms(ok: pl.DataFrame, cols: list[str], path: Path, units: dict, limit: float) -> None:
+def draw_histograms(ok: pl.DataFrame, cols: list[str], path: Path, units: dict, limit: float) -> Figure:
+    """One histogram per column of the ok runs (display units), the median dotted and, for
+    strains, the limit dashed; writes ``path`` and returns the Figure."""
     fig, axes = plt.subplots(1, len(cols), figsize=(4.4 * len(cols), 3.6), squeeze=False)
     for ax, col in zip(axes.flat, cols):
         v = _values(ok.filter(pl.col(col).is_not_null()), col, units)
@@ -1028,12 +1034,13 @@ def draw_histograms(ok: pl.DataFrame, cols: list[str], path: Path, units: dict, 
         ax.legend(fontsize="small")
     fig.suptitle("Monte-Carlo distributions (ok runs)")
     save(fig, path)
+    return fig
 
 
 VERDICT_COLORS = {"pass": "tab:green", "undecided": "tab:orange", "fail": "tab:red", "run_failed": "tab:gray"}
 
 
-def draw_mc_design_failure(failure: pl.DataFrame, path: Path, risk: mc.Risk, units: dict):
+def draw_mc_design_failure(failure: pl.DataFrame, path: Path, risk: mc.Risk, units: dict) -> Figure:
     """Bars of p̂ = failures / samples per grid point (``montecarlo.grid_point_table``) with the
     two-sided Clopper–Pearson interval as error bars and the risk limit as a dashed line;
     returns the Figure."""
@@ -1063,7 +1070,7 @@ def draw_mc_design_failure(failure: pl.DataFrame, path: Path, risk: mc.Risk, uni
     return fig
 
 
-def draw_exceedance(table: pl.DataFrame, path: Path, pooled: bool = False):
+def draw_exceedance(table: pl.DataFrame, path: Path, pooled: bool = False) -> Figure:
     names = table.get_column("quantity").to_list()
     p = table.get_column("p_hat").fill_nan(0.0).to_numpy()
     lo = table.get_column("lo").to_numpy()

@@ -48,6 +48,16 @@ def plot_sizing(directory: aio.PathLike, out: aio.PathLike | None = None) -> Pat
     df = read_sizing(d)
     if LENGTH not in df.columns:
         raise ValueError(f"{d / 'sizing.parquet'} has no {LENGTH} column (not an outer axis)")
+    fig = sizing_figure(df)
+    path = Path(out) if out is not None else d / "sizing.png"
+    save(fig, path)
+    return path
+
+
+def sizing_figure(df: pl.DataFrame):
+    """The figure of ``plot_sizing`` from the sizing table: one line of minimum tether mass
+    against length [km] per periapse (feasible points), triangles at the min-diameter bound,
+    crosses at the lowest mass for infeasible points.  Returns the Figure."""
     groups = (
         sorted(df[PERIAPSE].unique().to_list()) if PERIAPSE in df.columns else [None]
     )
@@ -77,9 +87,7 @@ def plot_sizing(directory: aio.PathLike, out: aio.PathLike | None = None) -> Pat
     ax.set_title(sizing_title(df))
     ax.grid(True, alpha=0.3)
     ax.legend()
-    path = Path(out) if out is not None else d / "sizing.png"
-    save(fig, path)
-    return path
+    return fig
 
 
 def main(argv=None) -> int:

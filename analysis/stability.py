@@ -89,7 +89,16 @@ def _modes(agg: pl.DataFrame) -> list[str]:
 
 
 def plot_stability(agg: pl.DataFrame, path) -> Path:
+    """Write ``stability_figure`` to ``path`` (PNG); returns the path."""
     path = Path(path)
+    save(stability_figure(agg), path)
+    return path
+
+
+def stability_figure(agg: pl.DataFrame):
+    """One panel per mode: the cells at (Ω, ρ_b) marked stable / unstable / mixed (spread
+    ±0.04 in ρ_b where several share a ρ_b) over the theoretical limit curves.  Returns the
+    Figure."""
     modes = _modes(agg)
     fig, axes = plt.subplots(1, len(modes), figsize=(5.0 * len(modes), 4.6), squeeze=False, sharey=True)
     rho_lo = min(0.0, float(agg.get_column("rho_b").min()))
@@ -134,8 +143,7 @@ def plot_stability(agg: pl.DataFrame, path) -> Path:
                 labels.append(lab)
     fig.legend(handles, labels, loc="lower center", ncol=3, fontsize="small", bbox_to_anchor=(0.5, -0.08))
     fig.suptitle("Stability map (stable = status ok) with theoretical limits; cells spread ±0.04 in ρ_b")
-    save(fig, path)
-    return path
+    return fig
 
 
 def run(directory, quiet: bool = True) -> tuple[Path, Path]:

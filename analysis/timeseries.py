@@ -40,7 +40,7 @@ import polars as pl
 import pyarrow.parquet as pq
 
 from . import io as aio
-from ._plotting import plt, save
+from ._plotting import Figure, plt, save
 
 DEFAULT_STRAIN_LIMIT = 0.03
 _STRAIN_RE = re.compile(r"^strain_e(\d+)$")
@@ -142,7 +142,9 @@ def _all_nodes(df: pl.DataFrame) -> np.ndarray:
     return np.stack([node_positions(df, i) for i in node_indices(df)], axis=1)
 
 
-def plot_trajectory_3d(df: pl.DataFrame, path: Path, planet_radius_m: float | None = None) -> None:
+def plot_trajectory_3d(df: pl.DataFrame, path: Path, planet_radius_m: float | None = None) -> Figure:
+    """Orbiter and probe paths [km] in 3-D with tether snapshots (and the planet as a wire
+    sphere when its radius is known); writes ``path`` and returns the Figure."""
     nodes = node_indices(df)
     orb = node_positions(df, nodes[0]) / 1e3
     probe = node_positions(df, nodes[-1]) / 1e3
@@ -171,9 +173,12 @@ def plot_trajectory_3d(df: pl.DataFrame, path: Path, planet_radius_m: float | No
     ax.set_title("Trajectory (planet-centred inertial frame)")
     ax.legend(loc="upper left", fontsize="small")
     save(fig, path)
+    return fig
 
 
-def plot_trajectory_plane(df: pl.DataFrame, path: Path, planet_radius_m: float | None = None) -> None:
+def plot_trajectory_plane(df: pl.DataFrame, path: Path, planet_radius_m: float | None = None) -> Figure:
+    """Orbiter and probe paths projected on the orbit plane (``orbit_plane_basis``: r·e1, r·e2
+    in km) with tether snapshots; writes ``path`` and returns the Figure."""
     nodes = node_indices(df)
     r_orb = node_positions(df, nodes[0])
     e1, e2, _ = orbit_plane_basis(r_orb, node_velocities(df, nodes[0]))
@@ -196,11 +201,12 @@ def plot_trajectory_plane(df: pl.DataFrame, path: Path, planet_radius_m: float |
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize="small")
     save(fig, path)
+    return fig
 
 
-def plot_tether_relative(df: pl.DataFrame, path: Path) -> None:
+def plot_tether_relative(df: pl.DataFrame, path: Path) -> Figure:
     """Tether shape relative to the orbiter in its local frame (radial up,
-    along-track in the direction of motion)."""
+    along-track in the direction of motion); writes ``path`` and returns the Figure."""
     nodes = node_indices(df)
     r_orb = node_positions(df, nodes[0])
     v_orb = node_velocities(df, nodes[0])
@@ -226,9 +232,12 @@ def plot_tether_relative(df: pl.DataFrame, path: Path) -> None:
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize="small", loc="best")
     save(fig, path)
+    return fig
 
 
-def plot_strain_history(df: pl.DataFrame, path: Path, strain_limit: float = DEFAULT_STRAIN_LIMIT) -> None:
+def plot_strain_history(df: pl.DataFrame, path: Path, strain_limit: float = DEFAULT_STRAIN_LIMIT) -> Figure:
+    """Green strain of every element against time (end elements coloured, the limit dashed,
+    the peak annotated); writes ``path`` and returns the Figure."""
     cols = element_columns(df)
     t = df.get_column("time_s").to_numpy()
     fig, ax = plt.subplots(figsize=(8.0, 4.6))
@@ -258,9 +267,12 @@ def plot_strain_history(df: pl.DataFrame, path: Path, strain_limit: float = DEFA
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize="small", loc="upper left")
     save(fig, path)
+    return fig
 
 
-def plot_strain_map(df: pl.DataFrame, path: Path, strain_limit: float = DEFAULT_STRAIN_LIMIT) -> None:
+def plot_strain_map(df: pl.DataFrame, path: Path, strain_limit: float = DEFAULT_STRAIN_LIMIT) -> Figure:
+    """Strain over time × element as a colour map (beyond ``MAP_MAX_COLUMNS`` steps each column
+    is the maximum of its bin) with the limit contour; writes ``path`` and returns the Figure."""
     cols = element_columns(df)
     t = df.get_column("time_s").to_numpy()
     z = df.select(cols).cast(pl.Float64).to_numpy().T  # (elements, T)
@@ -280,6 +292,7 @@ def plot_strain_map(df: pl.DataFrame, path: Path, strain_limit: float = DEFAULT_
     ax.set_ylabel("element (0 = orbiter end)")
     ax.set_title(f"Strain over time and element (cyan: strain limit {strain_limit:g})")
     save(fig, path)
+    return fig
 
 
 def make_timeseries_plots(
