@@ -440,8 +440,10 @@ def verdict_summary(runs: pl.DataFrame, meta: dict) -> str:
     designs = design_table(runs, meta)
     counts = verdict_counts(designs.get_column("verdict").to_list()) if designs.height else {}
     text = ", ".join(f"{v} {counts.get(v, 0)}" for v in qn.DESIGN_VERDICTS)
+    rule = (f"; Monte Carlo per grid point: {mc.risk_from(meta).describe()}"
+            if mc.is_monte_carlo_table(runs) else "")
     return (f"survival verdicts, {column}{err} against the strain limit {strain_limit(meta):g} "
-            f"(campaign.json strain_limit): designs {designs.height}: {text}")
+            f"(campaign.json strain_limit){rule}: designs {designs.height}: {text}")
 
 
 def verdict_counts(values) -> dict[str, int]:
@@ -655,17 +657,18 @@ def plan_report(runs: pl.DataFrame, meta: dict, units: dict | None = None) -> li
             )
         )
     if is_monte_carlo(meta):
+        grid_points = runs.get_column(mc.GRID_COLUMN).n_unique() if mc.is_monte_carlo_table(runs) else 1
         hist_cols = [c for c in histogram_columns(ok.columns) if _has_values(ok, c)]
         if hist_cols:
             specs.append(
                 PlotSpec(
                     "mc_histograms.png",
-                    f"Monte-Carlo histograms of {', '.join(hist_cols)} (ok runs).",
-                    lambda p, cols=hist_cols: draw_histograms(ok, cols, p, units, limit),
+                    f"Monte-Carlo histograms of {', '.join(hist_cols)} (ok runs"
+                    + (f", pooled over all {grid_points} designs" if grid_points > 1 else "") + ").",
+                    lambda p, cols=hist_cols: draw_histograms(ok, cols, p, units, limit, grid_points),
                 )
             )
         table = exceedance_table(runs, meta)
-        grid_points = runs.get_column(mc.GRID_COLUMN).n_unique() if mc.is_monte_carlo_table(runs) else 1
         pooled = f"pooled over all {grid_points} designs (grid points), " if grid_points > 1 else ""
         if table.height:
             specs.append(
@@ -1015,9 +1018,11 @@ def draw_strain_heatmap(
     return fig
 
 
-def draw_histograms(ok: pl.DataFrame, cols: list[str], path: Path, units: dict, limit: float) -> Figure:
+def draw_histograms(ok: pl.DataFrame, cols: list[str], path: Path, units: dict, limit: float,
+                    designs: int = 1) -> Figure:
     """One histogram per column of the ok runs (display units), the median dotted and, for
-    strains, the limit dashed; writes ``path`` and returns the Figure."""
+    strains, the limit dashed; with ``designs`` > 1 the title says the samples of that many
+    designs are pooled.  Writes ``path`` and returns the Figure."""
     fig, axes = plt.subplots(1, len(cols), figsize=(4.4 * len(cols), 3.6), squeeze=False)
     for ax, col in zip(axes.flat, cols):
         v = _values(ok.filter(pl.col(col).is_not_null()), col, units)
@@ -1032,7 +1037,7 @@ def draw_histograms(ok: pl.DataFrame, cols: list[str], path: Path, units: dict, 
         ax.set_ylabel("runs (count)")
         ax.set_title(f"{axis_label(col, units).split(' [')[0]} (n={v.size})", fontsize="medium")
         ax.legend(fontsize="small")
-    fig.suptitle("Monte-Carlo distributions (ok runs)")
+    fig.suptitle("Monte-Carlo distributions (ok runs" + (f", pooled over all {designs} designs)" if designs > 1 else ")"))
     save(fig, path)
     return fig
 

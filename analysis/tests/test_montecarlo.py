@@ -161,6 +161,8 @@ def test_report_index_per_design_table_and_pooled_label(campaign):
         assert row in index, row
     assert "## Exceedance probabilities (pooled over all designs)" in index
     assert "**Pooled**" in index
+    n = len(synthetic.MC_DESIGNS)
+    assert f"(ok runs, pooled over all {n} designs)." in index  # the histograms' caption
     # the lightest passing design is the 2 mm design, with its samples counted
     line = next(ln for ln in index.splitlines() if ln.startswith("- Lightest passing design"))
     assert "**tether diameter 2 mm**" in line and "1 of its 100 samples fail" in line
