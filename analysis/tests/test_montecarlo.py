@@ -277,3 +277,36 @@ def test_bad_risk_is_a_clear_error(campaign, module):
                          cwd=REPO_ROOT, capture_output=True, text=True)
     assert res.returncode == 2
     assert "confidence must be a number in (0, 1)" in res.stderr and "Traceback" not in res.stderr
+
+
+@pytest.mark.parametrize("other_grid_point,verdict", [(3, "pass"), (1, "undecided"), (0, "fail")])
+def test_a_design_at_two_settings_passes_only_if_both_grid_points_pass(tmp_path, other_grid_point, verdict):
+    """The 2 mm design at 24 segments (grid point 2: 1/100, passes) and at 48 segments, where
+    its samples are those of another grid point relabelled (3: 0/100 passes, 1: 3/100
+    undecided, 0: 40/100 fails): the design's verdict is the worse of the two."""
+    src = synthetic.make_mc_design_campaign(tmp_path / "src")
+    runs = aio.read_runs(src)
+    mass = synthetic.tether_mass(180e3, 2e-3)
+    rows = [r for r in runs.iter_rows(named=True) if r["grid_index"] == 2]
+    rows += [{**r, "grid_index": 9, "segments": 48, "tether_diameter_m": 2e-3, "tether_mass_kg": mass}
+             for r in runs.iter_rows(named=True) if r["grid_index"] == other_grid_point]
+    meta = {**aio.read_campaign_meta(src), "varied": ["tether_diameter_m", "segments", *synthetic.MC_DISPERSED]}
+    d = synthetic.write_campaign(tmp_path / "two", rows, meta)
+    runs, meta = aio.read_runs(d), aio.read_campaign_meta(d)
+    failures = 1 + synthetic.mc_design_failures(list(synthetic.MC_DESIGNS)[other_grid_point])
+    designs = report.design_table(runs, meta)
+    assert designs.height == 1
+    row = designs.row(0, named=True)
+    assert (row["verdict"], row["grid_points"], row["failures"]) == (verdict, 2, failures)
+    assert list(row["segments_values"]) == [24, 48]
+    pdesigns, _, keys = pareto.pareto(runs, meta)
+    assert "segments" not in keys and pdesigns.height == 1
+    assert (pdesigns.get_column("verdict").item(), pdesigns.get_column("failures").item()) == (verdict, failures)
+    for res in (lightest_design_polars(d, synthetic.MC_LIMIT), lightest_design_pandas(d, synthetic.MC_LIMIT)):
+        if verdict == "pass":
+            assert (res["tether_diameter_m"], res["grid_points"], res["failures"]) == (2e-3, 2, failures)
+            assert res["numerical_settings"] == {"segments": [24, 48]}
+        else:
+            assert res is None
+    failure, _ = report.monte_carlo_tables(runs, meta)
+    assert failure.get_column("segments").to_list() == [24, 48]  # one row per grid point
