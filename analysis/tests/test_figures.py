@@ -255,3 +255,29 @@ def test_stability_markers_are_the_stable_cells(tmp_path):
         rho = theory_line.get_ydata()
         np.testing.assert_allclose(theory_line.get_xdata(), [stability.theory.omega_one_pass(x) for x in rho])
         assert math.isclose(rho[0], 0.0) and math.isclose(rho[-1], 1.0)
+
+
+def test_trajectory_3d_and_tether_shape_draw_the_nodes(series, tmp_path):
+    fig = ts.plot_trajectory_3d(series, tmp_path / "t3.png")
+    ax = fig.axes[0]
+    nodes = ts.node_indices(series)
+    for label, node in (("orbiter", nodes[0]), ("probe", nodes[-1])):
+        line = _line(ax, label)
+        np.testing.assert_allclose(np.column_stack(line.get_data_3d()), ts.node_positions(series, node) / 1e3)
+    fig = ts.plot_tether_relative(series, tmp_path / "rel.png")
+    ax = fig.axes[0]
+    r, v = ts.node_positions(series, nodes[0]), ts.node_velocities(series, nodes[0])
+    times = series.get_column("time_s").to_numpy()
+    snapshots = [ln for ln in ax.get_lines() if str(ln.get_label()).startswith("t = ")]
+    assert len(snapshots) == ts.SNAPSHOTS
+    for line in snapshots:
+        row = int(np.argmin(np.abs(times - float(str(line.get_label())[4:-2]))))
+        radial = r[row] / np.linalg.norm(r[row])
+        normal = np.cross(r[row], v[row])
+        along = np.cross(normal / np.linalg.norm(normal), radial)
+        rel = np.stack([ts.node_positions(series, i)[row] for i in nodes]) - r[row]
+        np.testing.assert_allclose(line.get_xdata(), rel @ along / 1e3, atol=1e-12)
+        np.testing.assert_allclose(line.get_ydata(), rel @ radial / 1e3, atol=1e-12)
+        # the tether hangs below the orbiter: its far end is the lowest point, at most its length away
+        assert line.get_ydata()[0] == 0.0 and line.get_ydata()[-1] == min(line.get_ydata())
+        assert np.hypot(line.get_xdata()[-1], line.get_ydata()[-1]) <= 20.0 + 1e-9

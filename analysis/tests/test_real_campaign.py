@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 import math
 import os
+from collections import Counter
 import shutil
 import subprocess
 import sys
@@ -91,8 +92,12 @@ def campaign_dir(tmp_path_factory, binary) -> Path:
     return out
 
 
-def test_report_on_real_campaign(campaign_dir):
+def test_report_on_real_campaign(campaign_dir, tmp_path):
     runs = aio.read_runs(campaign_dir)
+    # what the status figure draws is the real table's counts
+    fig = report.draw_status_counts(runs, tmp_path / "status.png")
+    drawn = {t.get_text(): b.get_height() for t, b in zip(fig.axes[0].get_xticklabels(), fig.axes[0].patches)}
+    assert drawn == dict(Counter(runs.get_column("status").to_list()))
     meta = aio.read_campaign_meta(campaign_dir)
     assert runs.height > 0
     expected = report.expected_plots(runs, meta)
