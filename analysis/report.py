@@ -900,8 +900,9 @@ def draw_strain_heatmap(
 ) -> Figure:
     """Max of the strain ``column`` (the survival peak, or the in-pass peak) on the
     (length, diameter) grid, written to ``path``; returns the Figure.  Cells are the grid
-    points (equal-width, labelled with their values), red contour = strain limit.  ``ok`` holds the ok runs with
-    incomplete windows already masked (``ok_values``); ``masked`` of them were.
+    points (equal-width, labelled with their values), red contour = strain limit.  ``ok``
+    holds the ok runs with incomplete windows already masked (``ok_values``); ``masked`` of
+    them were.
 
     With ``{column}_error_est``: each cell's text adds ± the estimate of its max run, a
     cell some run of which fails (value − err ≥ limit) is outlined red, one that only
@@ -1076,6 +1077,8 @@ def draw_mc_design_failure(failure: pl.DataFrame, path: Path, risk: mc.Risk, uni
 
 
 def draw_exceedance(table: pl.DataFrame, path: Path, pooled: bool = False) -> Figure:
+    """Bars of ``exceedance_table``'s p̂ with its Wilson interval, labelled k/n; ``pooled``:
+    the title says all designs' samples are pooled.  Writes ``path``, returns the Figure."""
     names = table.get_column("quantity").to_list()
     p = table.get_column("p_hat").fill_nan(0.0).to_numpy()
     lo = table.get_column("lo").to_numpy()
