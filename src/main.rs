@@ -109,11 +109,13 @@ fn dispatch(cmd: Command) -> Result<u8, Error> {
                 estimates: true,
                 accuracy: true,
                 spread: true,
+                mesh: true,
             };
             print!(
                 "\nAssessment columns, at the end of the row when the scene asks for them \
                  (integrator.error_estimate or integrator.accuracy: error_est; \
-                 integrator.accuracy: accuracy_met, refinements; run.sensitivity_replicas: \
+                 integrator.accuracy: accuracy_met, refinements; \
+                 integrator.mesh_error_estimate: mesh_error_est; run.sensitivity_replicas: \
                  spread; docs/accuracy.md):\n\n{}",
                 table::schema::markdown(&table::schema::assessment_specs(&all))
             );
@@ -336,6 +338,7 @@ fn print_assessment(
         let v = q.value(s);
         let est = a.error_est.as_ref().map(|e| e[i]);
         let spread = a.spread.as_ref().map(|e| e[i]);
+        let mesh = a.mesh_error_est.as_ref().map(|e| e[i]);
         if v.is_nan() && est.is_none_or(f64::is_nan) {
             continue;
         }
@@ -354,6 +357,9 @@ fn print_assessment(
         let mut line = format!("  {:<24} {value}", q.name(w));
         if let Some(e) = est {
             line.push_str(&format!("  error est {}{}", exp_or_none(e), rel(e)));
+        }
+        if let Some(m) = mesh {
+            line.push_str(&format!("  mesh error est {}{}", exp_or_none(m), rel(m)));
         }
         if let Some(d) = spread {
             line.push_str(&format!("  spread {}{}", exp_or_none(d), rel(d)));

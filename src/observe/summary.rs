@@ -183,6 +183,9 @@ pub struct Assessment {
     pub refinements: u32,
     /// max − min of each output over the run and its replicas, when replicas were run.
     pub spread: Option<Vec<f64>>,
+    /// Mesh error estimate of each output (NaN where it does not converge in the segment
+    /// count or the partner failed), when asked for.
+    pub mesh_error_est: Option<Vec<f64>>,
     /// Runs the row took.
     pub runs: u64,
 }

@@ -56,6 +56,7 @@ use super::{RunOutput, run_single};
 use crate::observe::{Assessment, RunSummary, Status};
 use crate::scene::Scene;
 use crate::stepper::Workspace;
+use crate::stepper::config::MeshEstimate;
 
 /// The `integrator.accuracy_on` entry that stands for the peak of every snap-load window
 /// (`peak_strain_exit_{W}s` for each W of `run.snap_windows_s`, whatever they are).
@@ -118,6 +119,16 @@ impl Estimated {
         }
     }
 
+    /// Whether it converges as the segment count grows, and so gets a mesh error estimate:
+    /// Δapoapse and the probe's lowest altitude (integrals of the drag over the pass, second
+    /// order in the segment length: observed order 2.1 on the paper scene, `aerotether
+    /// converge`). The strain peaks of an elastic tether do not (the snap fronts sharpen with
+    /// the mesh: the paper scene's in-pass peak is 1.86 / 2.75 / 2.58 / 3.13 % at 6 / 12 / 24 /
+    /// 48 segments), nor do the slack counts.
+    pub fn converges_in_segments(self) -> bool {
+        matches!(self, Estimated::DeltaApoapse | Estimated::MinProbeAltitude)
+    }
+
     /// Whether it is a count (plain difference instead of Richardson).
     pub fn is_count(self) -> bool {
         matches!(self, Estimated::SlackEventsPass | Estimated::SlackEvents)
@@ -154,7 +165,74 @@ pub fn richardson(q: f64, h: f64, q2: f64, h2: f64, count: bool) -> f64 {
 
 /// Whether a scene asks for any assessment (estimate, accuracy target or replicas).
 pub fn requested(scene: &Scene) -> bool {
-    scene.assess.estimate || scene.assess.accuracy.is_some() || scene.assess.replicas > 0
+    scene.assess.estimate
+        || scene.assess.accuracy.is_some()
+        || scene.assess.replicas > 0
+        || scene.assess.mesh != MeshEstimate::None
+}
+
+/// The fewest segments the coarse mesh partner may have: below, the lumped tether is not yet in
+/// its asymptotic range (on the paper system a 3-segment partner puts the 6-segment estimate
+/// 3–8× too low, a 6-segment partner the 12-segment one within 0.7–1.5×: docs/accuracy.md).
+pub const MIN_COARSE_PARTNER_SEGMENTS: u32 = 6;
+
+/// The segment count of the mesh partner of a scene of `segments` ([`MeshEstimate`]): ⌊N/2⌋
+/// (coarse; none when that is below [`MIN_COARSE_PARTNER_SEGMENTS`], and the estimate is null)
+/// or 2N (fine).
+pub fn mesh_partner_segments(mesh: MeshEstimate, segments: u32) -> Option<u32> {
+    match mesh {
+        MeshEstimate::None => None,
+        MeshEstimate::Coarse => {
+            (segments / 2 >= MIN_COARSE_PARTNER_SEGMENTS).then_some(segments / 2)
+        }
+        MeshEstimate::Fine => segments.checked_mul(2),
+    }
+}
+
+/// The mesh partner of `scene` at refinement level `level`: the scene's spec with the partner's
+/// segment count ([`mesh_partner_segments`]), built anew (masses, initial state and automatic
+/// step follow the mesh; a fixed `integrator.dt_s` is scaled by N/N′, so that Ω = ω_max·dt of the
+/// partner is the scene's), at the same refinement level; `None` when there is no partner or it
+/// does not build.
+fn mesh_partner(scene: &Scene, level: i32) -> Option<Scene> {
+    let n = scene.source.tether.segments;
+    let m = mesh_partner_segments(scene.assess.mesh, n)?;
+    let mut spec = scene.source.clone();
+    spec.tether.segments = m;
+    if let Some(dt) = spec.integrator.dt_s {
+        spec.integrator.dt_s = Some(dt * f64::from(n) / f64::from(m));
+    }
+    let mut s = Scene::build(&spec).ok()?;
+    s.timeseries_every = 0;
+    s.assess = Default::default();
+    Some(at_level(&s, level.max(0)))
+}
+
+/// The mesh error estimates of the reported run `a` (`n` segments) from its partner `b` (`m`
+/// segments): Richardson in the segment length `h = L/N` at order 2 for the outputs that
+/// [`Estimated::converges_in_segments`], NaN for the others and when the partner failed.
+fn mesh_estimates(
+    quantities: &[Estimated],
+    a: &RunSummary,
+    n: u32,
+    b: &RunSummary,
+    m: u32,
+) -> Vec<f64> {
+    quantities
+        .iter()
+        .map(|q| {
+            if !q.converges_in_segments() || b.status != Status::Ok || a.status != Status::Ok {
+                return f64::NAN;
+            }
+            richardson(
+                q.value(a),
+                1.0 / f64::from(n),
+                q.value(b),
+                1.0 / f64::from(m),
+                false,
+            )
+        })
+        .collect()
 }
 
 /// A scene at refinement level `k`: `steps·2ᵏ` steps for k ≥ 0, `⌈steps/2⌉` for k = −1 (the
@@ -337,12 +415,26 @@ pub fn run_assessed(scene: &Scene, ws: &mut Workspace) -> RunOutput {
         }
     });
 
+    let mesh_error_est = (a.mesh != MeshEstimate::None).then(|| {
+        let n = scene.source.tether.segments;
+        match mesh_partner(scene, level) {
+            Some(partner) => {
+                runs += 1;
+                let m = mesh_partner_segments(a.mesh, n).expect("a partner was built");
+                let b = run_single(&partner, ws).summary;
+                mesh_estimates(&quantities, &reported.summary, n, &b, m)
+            }
+            None => vec![f64::NAN; quantities.len()],
+        }
+    });
+
     let mut out = reported;
     out.summary.assessment = Some(Assessment {
         error_est,
         accuracy_met,
         refinements: level as u32,
         spread,
+        mesh_error_est,
         runs,
     });
     out.summary.wall_time = wall.elapsed().as_secs_f64();
@@ -362,6 +454,19 @@ mod tests {
         assert!((e_coarse - 0.03).abs() < 1e-15, "{e_coarse}");
         assert!((e_fine - 0.03).abs() < 1e-15, "{e_fine}");
         assert_eq!(richardson(7.0, 0.1, 4.0, 0.2, true), 3.0);
+    }
+
+    #[test]
+    fn mesh_partners_halve_or_double_and_coarse_needs_six_segments() {
+        let p = |m, n| mesh_partner_segments(m, n);
+        assert_eq!(p(MeshEstimate::None, 12), None);
+        assert_eq!(p(MeshEstimate::Fine, 6), Some(12));
+        assert_eq!(p(MeshEstimate::Fine, u32::MAX), None);
+        assert_eq!(p(MeshEstimate::Coarse, 24), Some(12));
+        assert_eq!(p(MeshEstimate::Coarse, 13), Some(6));
+        assert_eq!(p(MeshEstimate::Coarse, 12), Some(6));
+        assert_eq!(p(MeshEstimate::Coarse, 11), None);
+        assert_eq!(p(MeshEstimate::Coarse, 6), None);
     }
 
     #[test]

@@ -141,6 +141,8 @@ pub struct AssessSettings {
     pub replicas: u32,
     /// `run.sensitivity_offset_m` [m].
     pub offset_m: f64,
+    /// `integrator.mesh_error_estimate`.
+    pub mesh: crate::stepper::config::MeshEstimate,
 }
 
 impl Scene {
@@ -270,6 +272,7 @@ impl Scene {
                 max_refinements: spec.integrator.max_refinements,
                 replicas: spec.run.sensitivity_replicas,
                 offset_m: spec.run.sensitivity_offset_m,
+                mesh: spec.integrator.mesh_error_estimate,
             },
             source: spec.clone(),
         })

@@ -159,6 +159,35 @@ pub struct IntegratorSpec {
     /// Most step halvings the accuracy target may ask for (0 to [`MAX_REFINEMENTS`]).
     #[serde(default = "default_max_refinements")]
     pub max_refinements: u32,
+    /// Per-run estimate of the mesh (segment-count) error (issue 34): a partner run with half
+    /// or twice the segments and Richardson in the segment length ([`crate::run::assess`]).
+    #[serde(default)]
+    pub mesh_error_estimate: MeshEstimate,
+}
+
+/// The partner mesh of the mesh error estimate (`integrator.mesh_error_estimate`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MeshEstimate {
+    /// No mesh estimate (the default; the paper scenes reproduce the paper at 6 segments).
+    #[default]
+    None,
+    /// A partner with ⌊N/2⌋ segments: about a quarter of a run's cost; in the asymptotic range
+    /// from about 12 segments up.
+    Coarse,
+    /// A partner with 2N segments: about four runs' cost; the estimate of a coarse mesh.
+    Fine,
+}
+
+impl MeshEstimate {
+    /// The name as written.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            MeshEstimate::None => "none",
+            MeshEstimate::Coarse => "coarse",
+            MeshEstimate::Fine => "fine",
+        }
+    }
 }
 
 /// The largest `integrator.max_refinements`: each halving doubles the cost of the row.
@@ -208,6 +237,7 @@ impl Default for IntegratorSpec {
             accuracy: 0.0,
             accuracy_on: default_accuracy_on(),
             max_refinements: default_max_refinements(),
+            mesh_error_estimate: MeshEstimate::None,
         }
     }
 }

@@ -551,6 +551,8 @@ pub struct SummaryLayout {
     pub accuracy: bool,
     /// `q_spread` columns (`run.sensitivity_replicas` > 0).
     pub spread: bool,
+    /// `q_mesh_error_est` columns (`integrator.mesh_error_estimate` not `none`).
+    pub mesh: bool,
 }
 
 impl SummaryLayout {
@@ -561,6 +563,7 @@ impl SummaryLayout {
             estimates: spec.integrator.estimates_error(),
             accuracy: spec.integrator.accuracy_target().is_some(),
             spread: spec.run.sensitivity_replicas > 0,
+            mesh: spec.integrator.mesh_error_estimate != crate::stepper::config::MeshEstimate::None,
         }
     }
 
@@ -573,7 +576,7 @@ impl SummaryLayout {
     }
 
     fn assessed(&self) -> bool {
-        self.estimates || self.accuracy || self.spread
+        self.estimates || self.accuracy || self.spread || self.mesh
     }
 }
 
@@ -620,6 +623,22 @@ pub fn assessment_specs(layout: &SummaryLayout) -> Vec<ColumnSpec> {
             "1",
             "step halvings the accuracy target took (dt_s is the step settled on)",
         ));
+    }
+    if layout.mesh {
+        for q in Estimated::all(w) {
+            let name = q.name(w);
+            let how = if q.converges_in_segments() {
+                "Richardson in the segment length, order 2, from a partner with N/2 or 2N segments (integrator.mesh_error_estimate); null when the partner failed"
+            } else {
+                "always null: it does not converge as the segment count grows (strain peaks of an elastic tether sharpen with the mesh, counts jump), so no mesh error can be given"
+            };
+            out.push(ColumnSpec::new(
+                &format!("{name}_mesh_error_est"),
+                DType::F64,
+                q.unit(),
+                &format!("estimated |mesh error| of {name} at the run's segment count ({how}); the total error bar is error_est + mesh_error_est"),
+            ));
+        }
     }
     if layout.spread {
         for q in Estimated::all(w) {
@@ -701,6 +720,9 @@ fn assessment_values(s: &RunSummary, layout: &SummaryLayout) -> Vec<Value> {
     if layout.accuracy {
         out.push(Value::Bool(a.and_then(|a| a.accuracy_met).unwrap_or(false)));
         out.push(Value::U64(a.map_or(0, |a| u64::from(a.refinements))));
+    }
+    if layout.mesh {
+        out.extend(floats(a.and_then(|a| a.mesh_error_est.as_ref())));
     }
     if layout.spread {
         out.extend(floats(a.and_then(|a| a.spread.as_ref())));
