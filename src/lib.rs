@@ -34,5 +34,10 @@ pub mod stepper;
 pub mod table;
 pub mod target;
 
+/// Version of this build, from `Cargo.toml` (`CARGO_PKG_VERSION`): the one definition, written
+/// to every output that records which aerotether made it (`campaign.json`, part files, study and
+/// report metadata).
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+
 /// A 3-vector of f64 (positions, velocities, forces; SI units).
 pub type V3 = nalgebra::Vector3<f64>;

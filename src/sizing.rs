@@ -83,9 +83,6 @@ use crate::stats::clopper_pearson_upper;
 use crate::stepper::Workspace;
 use crate::table::{ColumnSpec, DType, Table, Value};
 
-/// Version of this binary, written to the outputs.
-pub const VERSION: &str = env!("CARGO_PKG_VERSION");
-
 /// The scene path bisected on.
 pub const DIAMETER_PATH: &str = "tether.diameter_m";
 

@@ -11,8 +11,8 @@ use crate::error::{Error, SpecError};
 /// File name of the campaign description inside the output directory.
 pub const META_FILE: &str = "campaign.json";
 
-/// Version of this binary, written to `campaign.json` and every part file.
-pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+/// Version of this binary, written to `campaign.json` and every part file ([`crate::VERSION`]).
+pub use crate::VERSION;
 
 /// One axis in `campaign.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -17,12 +17,10 @@ use super::cli::threads_parser;
 use super::meta::write_atomic;
 use super::pool::{WorkerPool, thread_count};
 use super::spec::{deserialize_at, show};
+use crate::VERSION;
 use crate::error::{Error, SpecError};
 use crate::stepper::Workspace;
 use crate::table::{self, Table, Value};
-
-/// Version of this binary, written to the outputs.
-const VERSION: &str = env!("CARGO_PKG_VERSION");
 
 /// Arguments of an outer-grid study (`size`, `target`).
 #[derive(Debug, Clone, Args)]

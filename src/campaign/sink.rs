@@ -66,10 +66,7 @@ pub fn check_part_name(name: &str) -> Result<Option<(Shard, u64)>, String> {
 pub fn part_metadata(spec_hash: &str, name: &str, shard: Shard) -> Vec<(String, String)> {
     vec![
         ("spec_hash".to_string(), spec_hash.to_string()),
-        (
-            "aerotether_version".to_string(),
-            super::meta::VERSION.to_string(),
-        ),
+        ("aerotether_version".to_string(), crate::VERSION.to_string()),
         ("campaign".to_string(), name.to_string()),
         ("shard".to_string(), shard.to_string()),
     ]

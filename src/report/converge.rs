@@ -203,10 +203,7 @@ pub fn cli(a: &ConvergeArgs) -> Result<u8, Error> {
     }
     std::fs::create_dir_all(&out).map_err(|e| Error::io("create", &out, e))?;
     let meta = vec![
-        (
-            "aerotether_version".to_string(),
-            env!("CARGO_PKG_VERSION").to_string(),
-        ),
+        ("aerotether_version".to_string(), crate::VERSION.to_string()),
         ("scene".to_string(), name.clone()),
     ];
     let path = out.join("convergence.parquet");

@@ -385,10 +385,7 @@ fn num(v: f64) -> Json {
 pub fn write_precision_report(dir: &Path, report: &PrecisionReport) -> std::io::Result<()> {
     std::fs::create_dir_all(dir)?;
     let metadata = vec![
-        (
-            "aerotether_version".to_string(),
-            env!("CARGO_PKG_VERSION").to_string(),
-        ),
+        ("aerotether_version".to_string(), crate::VERSION.to_string()),
         ("scene".to_string(), report.scene.clone()),
         (
             "reference_rtol".to_string(),
