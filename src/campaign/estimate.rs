@@ -5,7 +5,8 @@ use std::fmt::Write as _;
 use std::time::Instant;
 
 use super::expand::expand;
-use super::spec::{Campaign, show};
+use super::spec::Campaign;
+use crate::input::show;
 use crate::run::run_scene;
 use crate::scene::Scene;
 use crate::stepper::Workspace;

@@ -5,8 +5,9 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::spec::{Campaign, show};
+use super::spec::Campaign;
 use crate::error::{Error, SpecError};
+use crate::input::show;
 
 /// File name of the campaign description inside the output directory.
 pub const META_FILE: &str = "campaign.json";

@@ -16,9 +16,9 @@ use super::Campaign;
 use super::cli::threads_parser;
 use super::meta::write_atomic;
 use super::pool::{WorkerPool, thread_count};
-use super::spec::{deserialize_at, show};
 use crate::VERSION;
 use crate::error::{Error, SpecError};
+use crate::input::{deserialize_at, show};
 use crate::stepper::Workspace;
 use crate::table::{self, Table, Value};
 

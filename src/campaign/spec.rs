@@ -47,6 +47,7 @@ use sha2::{Digest, Sha256};
 
 use super::dist::{Law, LawParams};
 use crate::error::SpecError;
+use crate::input::{deserialize_at, join_key, show};
 use crate::scene::{Scene, SceneSpec, paths};
 use crate::table::params;
 use crate::table::schema::SummaryLayout;
@@ -332,103 +333,6 @@ pub struct Campaign {
     strain_limit: f64,
 }
 
-/// Joins a key prefix and a relative key.
-fn join(prefix: &str, rest: &str) -> String {
-    match (prefix.is_empty(), rest.is_empty()) {
-        (true, _) => rest.to_string(),
-        (_, true) => prefix.to_string(),
-        _ => format!("{prefix}.{rest}"),
-    }
-}
-
-/// A short rendering of a TOML value for messages.
-pub fn show(v: &toml::Value) -> String {
-    let s = match v {
-        toml::Value::String(s) => format!("{s:?}"),
-        other => other.to_string(),
-    };
-    if s.chars().count() > 80 {
-        format!("{}…", s.chars().take(77).collect::<String>())
-    } else {
-        s
-    }
-}
-
-/// Turns a serde error on `node` (found at key `prefix`) into a located [`SpecError`].
-fn located(prefix: &str, node: &toml::Value, e: toml::de::Error) -> SpecError {
-    let text = e.to_string();
-    let message = e.message().trim().to_string();
-    let inner = text
-        .rsplit_once("\nin `")
-        .map(|(_, k)| k.trim().trim_end_matches('`').to_string())
-        .unwrap_or_default();
-    let mut key = join(prefix, &inner);
-    let here = if inner.is_empty() {
-        Some(node)
-    } else {
-        paths::get(node, &inner)
-    };
-    if let Some(rest) = message.strip_prefix("unknown field `") {
-        let field = rest.split('`').next().unwrap_or("");
-        let expected = rest
-            .split_once(", expected ")
-            .map(|(_, x)| x.to_string())
-            .unwrap_or_else(|| "no keys here".into());
-        let value = here
-            .and_then(|h| h.get(field))
-            .map(show)
-            .unwrap_or_default();
-        key = join(&key, field);
-        return SpecError::new(key, value, format!("a known key: {expected}"));
-    }
-    if let Some(rest) = message.strip_prefix("missing field `") {
-        let field = rest.split('`').next().unwrap_or("");
-        return SpecError::new(
-            join(&key, field),
-            "(missing)",
-            "a value: this key is required",
-        );
-    }
-    let value = here.map(show).unwrap_or_else(|| "(?)".into());
-    if let Some((_, expected)) = message
-        .strip_prefix("unknown variant `")
-        .and_then(|rest| rest.split_once(", expected "))
-    {
-        let expected = expected.strip_prefix("one of ").unwrap_or(expected);
-        return SpecError::new(key, value, format!("one of {expected}"));
-    }
-    if let Some((_, expected)) = message
-        .strip_prefix("invalid type: ")
-        .and_then(|rest| rest.rsplit_once(", expected "))
-    {
-        return SpecError::new(key, value, expected_in_words(expected));
-    }
-    SpecError::new(key, value, crate::error::serde_in_words(&message))
-}
-
-/// What serde's "expected …" of a type error means in a spec: `f64` is a number, `struct X` a
-/// table.
-fn expected_in_words(expected: &str) -> String {
-    match expected {
-        "f64" | "f32" => "a number".into(),
-        "u64" | "u32" | "u16" | "u8" | "usize" => "an integer >= 0".into(),
-        "i64" | "i32" | "i16" | "i8" | "isize" => "an integer".into(),
-        "a map" => "a table".into(),
-        "a sequence" => "an array".into(),
-        e if e.starts_with("struct ") => "a table".into(),
-        e => crate::error::serde_in_words(e),
-    }
-}
-
-/// Deserialises `node`, found at key `prefix` (`sizing`, `axes[2]`), into `T`; an error names
-/// the key path, the value and what is allowed, like every other input error.
-pub(crate) fn deserialize_at<T: serde::de::DeserializeOwned>(
-    prefix: &str,
-    node: &toml::Value,
-) -> Result<T, SpecError> {
-    T::deserialize(node.clone()).map_err(|e| located(prefix, node, e))
-}
-
 /// Deserialises the campaign file so that an error names the exact key path, array indices
 /// included (`axes[2].linspace.num`).
 fn parse_spec(root: &toml::Value) -> Result<CampaignSpec, SpecError> {
@@ -484,7 +388,7 @@ fn wrong_kind_of_file(root: &toml::Value) -> Result<(), SpecError> {
 /// Flattens `set` (dotted keys or nested tables) into (path, value) pairs.
 fn flatten(prefix: &str, table: &toml::Table, out: &mut Vec<(String, toml::Value)>) {
     for (k, v) in table {
-        let path = join(prefix, k);
+        let path = join_key(prefix, k);
         match v {
             toml::Value::Table(t) => flatten(&path, t, out),
             other => out.push((path, other.clone())),

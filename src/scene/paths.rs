@@ -8,14 +8,8 @@
 
 use crate::error::SpecError;
 
-/// Looks up a dotted path in a TOML tree.
-pub fn get<'v>(root: &'v toml::Value, path: &str) -> Option<&'v toml::Value> {
-    let mut v = root;
-    for k in path.split('.') {
-        v = v.as_table()?.get(k)?;
-    }
-    Some(v)
-}
+/// Looks up a dotted path in a TOML tree ([`crate::input::lookup`], the generic helper).
+pub use crate::input::lookup as get;
 
 /// Sets a dotted path in a TOML tree, creating tables on the way.
 pub fn set(root: &mut toml::Value, path: &str, value: toml::Value) -> Result<(), SpecError> {
@@ -109,7 +103,7 @@ pub fn name_option(
         return e;
     };
     let value = match (message, sets.iter().find(|(k, _)| *k == key)) {
-        (Some(_), Some((_, v))) => crate::campaign::spec::show(v),
+        (Some(_), Some((_, v))) => crate::input::show(v),
         _ => e.value.clone(),
     };
     SpecError {

@@ -6,8 +6,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::campaign::spec::deserialize_at;
 use crate::error::SpecError;
+use crate::input::deserialize_at;
 use crate::stepper::config::IntegratorSpec;
 
 /// A whole scene: planet, models, bodies, tether, orbit, integrator and what to record.
