@@ -535,7 +535,7 @@ pub fn criterion_stress(
 }
 
 /// The run's longest snap-load window.
-fn longest_window(s: &crate::run::RunSummary) -> Option<&crate::observe::strain::WindowPeak> {
+fn longest_window(s: &crate::run::RunSummary) -> Option<&crate::observe::WindowPeak> {
     s.snap_windows
         .iter()
         .max_by(|a, b| a.after_s.total_cmp(&b.after_s))

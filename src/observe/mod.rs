@@ -22,16 +22,19 @@
 //! surface, energy, time series), so a run's row does not depend on how it was integrated.
 
 pub mod energy;
+pub mod estimated;
 pub mod guards;
 pub mod orbit;
 pub mod pass;
+pub mod peak;
 pub mod probe;
 pub mod strain;
 pub mod summary;
 pub mod timeseries;
 
 pub use guards::Stop;
-pub use strain::{Peak, StrainObserver, WindowPeak};
+pub use peak::{Peak, WindowPeak};
+pub use strain::StrainObserver;
 pub use summary::{Assessment, RunSummary, Status};
 pub use timeseries::TimeSeries;
 

@@ -17,6 +17,7 @@
 //! turns it off ([`super::ObserveConfig::locate_peaks`]) and keeps the sampled peaks.
 
 use super::pass::PassWindow;
+use super::peak::{Peak, WindowPeak};
 use super::{ObserveConfig, Observer, RunSummary, Sample, Stop, guards};
 
 /// Strains down to −this count as taut for the slack bookkeeping (issue 15 item 7): a Green
@@ -75,21 +76,6 @@ struct SnapWindow {
     slack_events: u64,
 }
 
-/// What a snap-load window measured: from the start of the pass to the last exit plus
-/// `after_s` seconds.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct WindowPeak {
-    /// Window length after the last exit [s].
-    pub after_s: f64,
-    /// Peak strain in the window (NaN without a pass).
-    pub peak: Peak,
-    /// Slack events in the window.
-    pub slack_events: u64,
-    /// Whether the run lasted to the window's end (false without a pass, or when the run
-    /// stopped before exit + `after_s`: the peak is then of a shorter window).
-    pub complete: bool,
-}
-
 /// The strain guards and the material limits the summary compares with.
 #[derive(Debug, Clone, Copy)]
 struct StrainGuards {
@@ -110,47 +96,6 @@ impl StrainGuards {
             youngs_modulus: f64::NAN,
             strain_limit: f64::NAN,
             tensile_strength: f64::NAN,
-        }
-    }
-}
-
-/// A located strain maximum.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Peak {
-    /// Green strain.
-    pub value: f64,
-    /// Element index (0 at the orbiter).
-    pub element: i64,
-    /// Time [s].
-    pub time: f64,
-}
-
-impl Peak {
-    /// No peak yet (NaN value, element −1).
-    pub fn none() -> Self {
-        Peak {
-            value: f64::NAN,
-            element: -1,
-            time: f64::NAN,
-        }
-    }
-
-    /// Takes `other` when it is above this peak (or there is none).
-    pub fn offer_peak(&mut self, other: Peak) {
-        if self.value.is_nan() || other.value > self.value {
-            *self = other;
-        }
-    }
-
-    /// Takes `value` of `element` at `time` when it is above the peak (or there is none).
-    pub fn offer(&mut self, value: f64, element: usize, time: f64) {
-        // Also taken when no peak is recorded yet (NaN).
-        if self.value.is_nan() || value > self.value {
-            *self = Peak {
-                value,
-                element: element as i64,
-                time,
-            };
         }
     }
 }

@@ -2,7 +2,7 @@
 //! ([`RunSummary`]). One row of `summary.parquet` or of a campaign table; the columns, with
 //! their units, are declared in [`crate::table::schema`].
 
-use super::strain::WindowPeak;
+use super::peak::WindowPeak;
 use crate::forces::drag::Counters;
 
 /// How a run ended.
@@ -162,7 +162,7 @@ pub struct RunSummary {
 }
 
 /// What a run measured of its own accuracy ([`crate::run::assess`]); vectors are in the order
-/// of [`crate::run::assess::Estimated::all`].
+/// of [`super::estimated::Estimated::all`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Assessment {
     /// Error estimate of each output (NaN where not available), when estimated.

@@ -53,95 +53,11 @@
 use std::time::Instant;
 
 use super::{RunOutput, run_single};
-use crate::observe::{Assessment, RunSummary, Status};
+use crate::observe::{Assessment, Status};
 use crate::scene::Scene;
 use crate::stepper::Workspace;
 
-/// The `integrator.accuracy_on` entry that stands for the peak of every snap-load window
-/// (`peak_strain_exit_{W}s` for each W of `run.snap_windows_s`, whatever they are).
-pub const SNAP_WINDOWS: &str = "snap_windows";
-
-/// An output that gets an error estimate and a spread.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Estimated {
-    /// `delta_apoapse_m`.
-    DeltaApoapse,
-    /// `peak_strain_pass`.
-    PeakStrainPass,
-    /// `peak_strain_exit_{W}s` of the i-th snap-load window.
-    Window(usize),
-    /// `peak_strain` (whole run).
-    PeakStrain,
-    /// `min_probe_altitude_m`.
-    MinProbeAltitude,
-    /// `slack_events_pass` (a count: plain difference).
-    SlackEventsPass,
-    /// `slack_events` (whole run; a count).
-    SlackEvents,
-}
-
-impl Estimated {
-    /// Every estimated output of a scene with snap-load windows `windows_s`, in column order.
-    pub fn all(windows_s: &[f64]) -> Vec<Estimated> {
-        let mut v = vec![Estimated::DeltaApoapse, Estimated::PeakStrainPass];
-        v.extend((0..windows_s.len()).map(Estimated::Window));
-        v.extend([
-            Estimated::PeakStrain,
-            Estimated::MinProbeAltitude,
-            Estimated::SlackEventsPass,
-            Estimated::SlackEvents,
-        ]);
-        v
-    }
-
-    /// The summary column it estimates.
-    pub fn name(self, windows_s: &[f64]) -> String {
-        match self {
-            Estimated::DeltaApoapse => "delta_apoapse_m".into(),
-            Estimated::PeakStrainPass => "peak_strain_pass".into(),
-            Estimated::Window(i) => format!(
-                "peak_strain_{}",
-                crate::table::schema::window_stem(windows_s[i])
-            ),
-            Estimated::PeakStrain => "peak_strain".into(),
-            Estimated::MinProbeAltitude => "min_probe_altitude_m".into(),
-            Estimated::SlackEventsPass => "slack_events_pass".into(),
-            Estimated::SlackEvents => "slack_events".into(),
-        }
-    }
-
-    /// Its unit.
-    pub fn unit(self) -> &'static str {
-        match self {
-            Estimated::DeltaApoapse | Estimated::MinProbeAltitude => "m",
-            _ => "1",
-        }
-    }
-
-    /// Whether it is a count (plain difference instead of Richardson).
-    pub fn is_count(self) -> bool {
-        matches!(self, Estimated::SlackEventsPass | Estimated::SlackEvents)
-    }
-
-    /// Its value in a summary (NaN when not applicable, e.g. no pass).
-    pub fn value(self, s: &RunSummary) -> f64 {
-        match self {
-            Estimated::DeltaApoapse => s.apoapse_end - s.apoapse_start,
-            Estimated::PeakStrainPass => s.peak_strain_pass,
-            Estimated::Window(i) => s.snap_windows.get(i).map_or(f64::NAN, |w| w.peak.value),
-            Estimated::PeakStrain => s.peak_strain,
-            Estimated::MinProbeAltitude => s.min_probe_altitude,
-            Estimated::SlackEventsPass => {
-                if s.pass_start.is_nan() {
-                    f64::NAN
-                } else {
-                    s.slack_events_pass as f64
-                }
-            }
-            Estimated::SlackEvents => s.slack_events as f64,
-        }
-    }
-}
+pub use crate::observe::estimated::{Estimated, SNAP_WINDOWS};
 
 /// The error estimate of `q` at step `h` from its value at step `h2` (module docs).
 pub fn richardson(q: f64, h: f64, q2: f64, h2: f64, count: bool) -> f64 {

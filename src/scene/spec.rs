@@ -746,9 +746,11 @@ impl SceneSpec {
                 "a periapse offset > 0 and at most 10 km [m]",
             ));
         }
-        let names = crate::run::assess::Estimated::all(w);
+        let names = crate::observe::estimated::Estimated::all(w);
         for (i, q) in self.integrator.accuracy_on.iter().enumerate() {
-            if q != crate::run::assess::SNAP_WINDOWS && !names.iter().any(|e| e.name(w) == *q) {
+            if q != crate::observe::estimated::SNAP_WINDOWS
+                && !names.iter().any(|e| e.name(w) == *q)
+            {
                 let allowed: Vec<String> = names.iter().map(|e| e.name(w)).collect();
                 return Err(SpecError::new(
                     format!("integrator.accuracy_on[{i}]"),
@@ -756,7 +758,7 @@ impl SceneSpec {
                     format!(
                         "one of {}, or \"{}\" (every snap-load window's peak)",
                         allowed.join(", "),
-                        crate::run::assess::SNAP_WINDOWS
+                        crate::observe::estimated::SNAP_WINDOWS
                     ),
                 ));
             }

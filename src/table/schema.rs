@@ -1,7 +1,8 @@
 //! The summary row schema, declared once. Every column carries its unit in its name and in the
 //! Arrow field metadata (`unit`, `description`); dimensionless columns have unit `"1"`.
 
-use crate::run::RunSummary;
+use crate::observe::RunSummary;
+use crate::observe::peak::window_stem;
 
 /// Column data type.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -493,11 +494,6 @@ const WINDOWS_AFTER: &str = "pass_end_s";
 /// The default snap-load windows (`run.snap_windows_s`) [s].
 pub const DEFAULT_SNAP_WINDOWS_S: [f64; 2] = [300.0, 1000.0];
 
-/// The name stem of a snap-load window's columns: `exit_300s` for W = 300 s.
-pub fn window_stem(after_s: f64) -> String {
-    format!("exit_{after_s}s")
-}
-
 /// The columns of one snap-load window of W seconds (`run.snap_windows_s`, issue 14).
 pub fn window_specs(after_s: f64) -> [ColumnSpec; 5] {
     let stem = window_stem(after_s);
@@ -579,7 +575,7 @@ impl SummaryLayout {
 
 /// The assessment columns of `layout`, in order (after every static and window column).
 pub fn assessment_specs(layout: &SummaryLayout) -> Vec<ColumnSpec> {
-    use crate::run::assess::Estimated;
+    use crate::observe::estimated::Estimated;
     let mut out = Vec::new();
     if !layout.assessed() {
         return out;
@@ -687,7 +683,7 @@ fn assessment_values(s: &RunSummary, layout: &SummaryLayout) -> Vec<Value> {
     if !layout.assessed() {
         return out;
     }
-    let n = crate::run::assess::Estimated::all(&layout.windows_s).len();
+    let n = crate::observe::estimated::Estimated::all(&layout.windows_s).len();
     let a = s.assessment.as_ref();
     let floats = |v: Option<&Vec<f64>>| -> Vec<Value> {
         (0..n)
