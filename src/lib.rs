@@ -13,7 +13,9 @@
 //! ```
 //!
 //! Nothing below [`campaign`] knows that campaigns exist: a [`scene::Scene`] runs the same from
-//! `aerotether run`, a campaign worker, a test or a bench, through [`run::run_scene`].
+//! `aerotether run`, a campaign worker, a test or a bench, through [`run::run_scene`]. The
+//! modules' layer order and what each may import are written in `docs/architecture.md` and
+//! checked by `tests/architecture.rs`.
 #![deny(missing_docs)]
 
 pub mod campaign;
