@@ -13,7 +13,9 @@
 //! ```
 //!
 //! Nothing below [`campaign`] knows that campaigns exist: a [`scene::Scene`] runs the same from
-//! `aerotether run`, a campaign worker, a test or a bench, through [`run::run_scene`].
+//! `aerotether run`, a campaign worker, a test or a bench, through [`run::run_scene`]. The
+//! modules' layer order and what each may import are written in `docs/architecture.md` and
+//! checked by `tests/architecture.rs`.
 #![deny(missing_docs)]
 
 pub mod campaign;
@@ -33,6 +35,11 @@ pub mod stats;
 pub mod stepper;
 pub mod table;
 pub mod target;
+
+/// Version of this build, from `Cargo.toml` (`CARGO_PKG_VERSION`): the one definition, written
+/// to every output that records which aerotether made it (`campaign.json`, part files, study and
+/// report metadata).
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 
 /// A 3-vector of f64 (positions, velocities, forces; SI units).
 pub type V3 = nalgebra::Vector3<f64>;

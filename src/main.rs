@@ -190,7 +190,7 @@ fn cmd_run(a: &RunArgs) -> Result<u8, Error> {
     t.push_row(row);
     let meta = vec![(
         "aerotether_version".to_string(),
-        env!("CARGO_PKG_VERSION").to_string(),
+        aerotether::VERSION.to_string(),
     )];
     let summary = out.join("summary.parquet");
     table::write_parquet(&summary, &t, &meta).map_err(|e| Error::io("write", &summary, e))?;

@@ -83,9 +83,6 @@ use crate::stats::clopper_pearson_upper;
 use crate::stepper::Workspace;
 use crate::table::{ColumnSpec, DType, Table, Value};
 
-/// Version of this binary, written to the outputs.
-pub const VERSION: &str = env!("CARGO_PKG_VERSION");
-
 /// The scene path bisected on.
 pub const DIAMETER_PATH: &str = "tether.diameter_m";
 
@@ -538,7 +535,7 @@ pub fn criterion_stress(
 }
 
 /// The run's longest snap-load window.
-fn longest_window(s: &crate::run::RunSummary) -> Option<&crate::observe::strain::WindowPeak> {
+fn longest_window(s: &crate::run::RunSummary) -> Option<&crate::observe::WindowPeak> {
     s.snap_windows
         .iter()
         .max_by(|a, b| a.after_s.total_cmp(&b.after_s))

@@ -5,14 +5,15 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::spec::{Campaign, show};
+use super::spec::Campaign;
 use crate::error::{Error, SpecError};
+use crate::input::show;
 
 /// File name of the campaign description inside the output directory.
 pub const META_FILE: &str = "campaign.json";
 
-/// Version of this binary, written to `campaign.json` and every part file.
-pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+/// Version of this binary, written to `campaign.json` and every part file ([`crate::VERSION`]).
+pub use crate::VERSION;
 
 /// One axis in `campaign.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
