@@ -16,6 +16,55 @@
 //! `aerotether run`, a campaign worker, a test or a bench, through [`run::run_scene`]. The
 //! modules' layer order and what each may import are written in `docs/architecture.md` and
 //! checked by `tests/architecture.rs`.
+//!
+//! # One run
+//!
+//! A scene file becomes a validated [`scene::SceneSpec`], is built into a [`scene::Scene`]
+//! (masses, initial state, step) and run by [`run::run_scene`]; the summary is one table row.
+//! The paper's benchmark (a massless link, no air, one orbit) conserves its energy:
+//!
+//! ```
+//! use aerotether::run::{Status, run_scene};
+//! use aerotether::scene::{Scene, SceneSpec};
+//! use aerotether::stepper::Workspace;
+//!
+//! let path = concat!(env!("CARGO_MANIFEST_DIR"), "/campaigns/paper_benchmark.toml");
+//! let spec = SceneSpec::from_toml_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+//! let scene = Scene::build(&spec).unwrap();
+//! let out = run_scene(&scene, &mut Workspace::new());
+//! assert_eq!(out.summary.status, Status::Ok);
+//! assert!(out.summary.energy_drift_rel.abs() < 1e-3);
+//! // No atmosphere: no pass, and its columns are not applicable (NaN here, null in a table).
+//! assert!(out.summary.pass_start.is_nan());
+//! ```
+//!
+//! # A campaign
+//!
+//! A [`campaign::Campaign`] is validated whole before anything runs (every error names the key,
+//! the value and what is allowed) and [`campaign::exec::run_campaign`] runs its rows in
+//! parallel, here into memory instead of `DIR/runs/part-*.parquet`:
+//!
+//! ```
+//! use aerotether::campaign::Campaign;
+//! use aerotether::campaign::exec::{ExecOptions, run_campaign};
+//!
+//! let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/campaigns/");
+//! let spec = format!(
+//!     "name = \"doc\"\nbase = \"{dir}paper_benchmark.toml\"\n\
+//!      [set]\n\"run.duration_s\" = 600.0\n\
+//!      [[axes]]\npath = \"tether.length_m\"\nvalues = [1.2e5, 1.5e5]\n\
+//!      [[axes]]\npath = \"integrator.rho_b\"\nvalues = [0.5, 0.9, 1.0]\n"
+//! );
+//! let c = Campaign::from_text(&spec, None).unwrap();
+//! assert_eq!(c.run_count(), 6);
+//! let out = run_campaign(&c, &ExecOptions { threads: 2, ..Default::default() }).unwrap();
+//! assert_eq!(out.table.unwrap().len(), 6);
+//!
+//! // A bad value is refused before any run, naming its key.
+//! let bad = spec.replace("0.5, 0.9", "1.5, 0.9");
+//! let e = Campaign::from_text(&bad, None).unwrap_err();
+//! assert!(e.to_string().contains("integrator.rho_b"), "{e}");
+//! ```
 #![deny(missing_docs)]
 
 pub mod campaign;
