@@ -384,6 +384,12 @@ impl Sizing {
                 "tether mass at min_diameter_m",
             ),
             ColumnSpec::new(
+                "delta_apoapse_m",
+                DType::F64,
+                "m",
+                "apoapse_end_m - apoapse_start_m of the sized design at min_diameter_m (the median over its ok samples with criterion = \"probability\"); null without a passing diameter",
+            ),
+            ColumnSpec::new(
                 "peak_stress_pa",
                 DType::F64,
                 "Pa",
@@ -510,6 +516,8 @@ pub struct Evaluation {
     pub stress_limit_pa: f64,
     /// Tether mass [kg].
     pub tether_mass_kg: f64,
+    /// Δapoapse of the run [m] (NaN unless it ended ok).
+    pub delta_apoapse_m: f64,
     /// Why it failed other than by stress (run status, invalid scene, no pass), else empty.
     pub problem: String,
 }
@@ -555,6 +563,7 @@ pub fn evaluate_tree(s: &Sizing, mut tree: toml::Value, d: f64, ws: &mut Workspa
         peak_stress_pa: f64::NAN,
         stress_limit_pa: f64::NAN,
         tether_mass_kg: f64::NAN,
+        delta_apoapse_m: f64::NAN,
         problem: String::new(),
     };
     let scene = paths::set(&mut tree, DIAMETER_PATH, toml::Value::Float(d))
@@ -580,6 +589,9 @@ pub fn evaluate_tree(s: &Sizing, mut tree: toml::Value, d: f64, ws: &mut Workspa
     e.peak_stress_pa = v.peak_stress_pa;
     e.passes = v.passes;
     e.problem = v.problem;
+    if out.summary.status == Status::Ok {
+        e.delta_apoapse_m = out.summary.apoapse_end - out.summary.apoapse_start;
+    }
     e
 }
 
@@ -644,6 +656,9 @@ pub struct SizingRow {
     pub failing_diameter_m: f64,
     /// Tether mass at `min_diameter_m` [kg].
     pub tether_mass_kg: f64,
+    /// Δapoapse of the sized design [m]: of its run (deterministic criteria), the median over
+    /// its ok samples (probability); NaN without a passing diameter.
+    pub delta_apoapse_m: f64,
     /// Peak stress at `min_diameter_m` [Pa].
     pub peak_stress_pa: f64,
     /// Stress limit [Pa].
@@ -667,6 +682,7 @@ impl SizingRow {
             Value::F64(self.min_diameter_m),
             Value::F64(self.failing_diameter_m),
             Value::F64(self.tether_mass_kg),
+            Value::F64(self.delta_apoapse_m),
             Value::F64(self.peak_stress_pa),
             Value::F64(self.stress_limit_pa),
         ]);
@@ -811,10 +827,15 @@ pub fn size_point(s: &Sizing, g: u64, ws: &mut Workspace) -> SizingRow {
         .map(|e| e.stress_limit_pa)
         .find(|l| !l.is_nan())
         .unwrap_or(f64::NAN);
-    let (min_d, mass, stress) = match (&pass, &fail) {
-        (Some(e), _) => (e.diameter_m, e.tether_mass_kg, e.peak_stress_pa),
-        (None, Some(f)) => (f64::NAN, f64::NAN, f.peak_stress_pa),
-        (None, None) => (f64::NAN, f64::NAN, f64::NAN),
+    let (min_d, mass, stress, dap) = match (&pass, &fail) {
+        (Some(e), _) => (
+            e.diameter_m,
+            e.tether_mass_kg,
+            e.peak_stress_pa,
+            e.delta_apoapse_m,
+        ),
+        (None, Some(f)) => (f64::NAN, f64::NAN, f.peak_stress_pa, f64::NAN),
+        (None, None) => (f64::NAN, f64::NAN, f64::NAN, f64::NAN),
     };
     SizingRow {
         grid_index: g,
@@ -822,6 +843,7 @@ pub fn size_point(s: &Sizing, g: u64, ws: &mut Workspace) -> SizingRow {
         min_diameter_m: min_d,
         failing_diameter_m: fail.as_ref().map_or(f64::NAN, |f| f.diameter_m),
         tether_mass_kg: mass,
+        delta_apoapse_m: dap,
         peak_stress_pa: stress,
         stress_limit_pa: limit,
         runs,
@@ -838,6 +860,7 @@ fn panic_row(s: &Sizing, g: u64, message: String) -> SizingRow {
         min_diameter_m: f64::NAN,
         failing_diameter_m: f64::NAN,
         tether_mass_kg: f64::NAN,
+        delta_apoapse_m: f64::NAN,
         peak_stress_pa: f64::NAN,
         stress_limit_pa: f64::NAN,
         runs: 0,
@@ -895,6 +918,8 @@ pub struct Candidate {
     pub peak_stress_pa: f64,
     /// Tether mass of the undispersed grid point's scene [kg] (NaN if it cannot be built).
     pub tether_mass_kg: f64,
+    /// Median Δapoapse over the samples that ended ok [m] (NaN if none did).
+    pub delta_apoapse_m: f64,
     /// Stress limit of the undispersed grid point's scene [Pa] (NaN if it cannot be built).
     pub stress_limit_pa: f64,
     /// `sample K: why` for every sample that failed other than by stress, by sample.
@@ -936,11 +961,11 @@ pub fn evaluate_candidate(
         |k, ws| match &trees[k as usize] {
             Ok(tree) => {
                 let e = evaluate_tree(s, tree.clone(), d, ws);
-                (k, e.passes, e.peak_stress_pa, e.problem)
+                (k, e.passes, e.peak_stress_pa, e.problem, e.delta_apoapse_m)
             }
-            Err(why) => (k, false, f64::NAN, why.clone()),
+            Err(why) => (k, false, f64::NAN, why.clone(), f64::NAN),
         },
-        |k, message| (k, false, f64::NAN, format!("panic: {message}")),
+        |k, message| (k, false, f64::NAN, format!("panic: {message}"), f64::NAN),
         |r| {
             results.lock().unwrap_or_else(|e| e.into_inner()).push(r);
             true
@@ -962,6 +987,17 @@ pub fn evaluate_candidate(
         .filter(|r| !r.3.is_empty())
         .map(|r| format!("sample {}: {}", r.0, r.3))
         .collect();
+    let mut dap: Vec<f64> = results
+        .iter()
+        .map(|r| r.4)
+        .filter(|x| !x.is_nan())
+        .collect();
+    dap.sort_by(f64::total_cmp);
+    let median = match dap.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => dap[n / 2],
+        n => 0.5 * (dap[n / 2 - 1] + dap[n / 2]),
+    };
     let grid = s.campaign.grid_tree(g);
     let (mass, limit) = match scene_at(grid, d) {
         Ok(sc) => (
@@ -979,6 +1015,7 @@ pub fn evaluate_candidate(
         passes: upper < s.params.failure_probability_limit(),
         peak_stress_pa: peak,
         tether_mass_kg: mass,
+        delta_apoapse_m: median,
         stress_limit_pa: limit,
         problems,
     }
@@ -1053,6 +1090,7 @@ pub fn size_point_probability(
         min_diameter_m: pass.as_ref().map_or(f64::NAN, |c| c.diameter_m),
         failing_diameter_m: fail.as_ref().map_or(f64::NAN, |c| c.diameter_m),
         tether_mass_kg: pass.as_ref().map_or(f64::NAN, |c| c.tether_mass_kg),
+        delta_apoapse_m: pass.as_ref().map_or(f64::NAN, |c| c.delta_apoapse_m),
         peak_stress_pa: reported.map_or(f64::NAN, |c| c.peak_stress_pa),
         stress_limit_pa: reported.map_or(f64::NAN, |c| c.stress_limit_pa),
         runs,

@@ -98,6 +98,21 @@ fn bracket_passes_and_fails_when_rerun() {
     assert!(gap > 0.0 && gap <= s.params.tolerance_m, "gap {gap}");
     assert_eq!(row.peak_stress_pa, pass_stress);
     assert_eq!(row.stress_limit_pa, limit);
+    // The row carries the sized design's Δapoapse (issue 34 item 6), that of the same run.
+    let mut tree = s.campaign.grid_tree(0);
+    paths::set(
+        &mut tree,
+        DIAMETER_PATH,
+        toml::Value::Float(row.min_diameter_m),
+    )
+    .unwrap();
+    let sized = run_scene(
+        &Scene::build(&SceneSpec::from_toml_value(tree).unwrap()).unwrap(),
+        &mut ws,
+    )
+    .summary;
+    assert_eq!(row.delta_apoapse_m, sized.apoapse_end - sized.apoapse_start);
+    assert!(row.delta_apoapse_m < 0.0, "the pass brakes");
     // 2 ends + ceil(log2(5.5 mm / 0.05 mm)) = 2 + 7 bisection steps.
     assert_eq!(row.runs, 9);
 }
