@@ -33,70 +33,15 @@
 
 use nalgebra::Matrix3;
 
-use super::chain::BlockChain;
 use super::config::Convergence;
 use super::model::Model;
 use super::params::GenAlphaParams;
+use super::scratch::ImplicitScratch as Scratch;
 use super::state::{State, Workspace};
 use super::{StepFailure, StepInfo, Stepper};
 use crate::V3;
-use crate::forces::drag::{Aero, DragSample};
+use crate::forces::drag::Aero;
 use crate::forces::gravity::Gravity;
-
-/// The buffers of one implicit step (state at the generalized mid-point, forces, and the
-/// block-tridiagonal tangent), owned by the [`Workspace`].
-#[derive(Debug, Default, Clone)]
-pub struct Scratch {
-    dx: Vec<V3>,
-    v1: Vec<V3>,
-    a1: Vec<V3>,
-    f: Vec<V3>,
-    xm: Vec<V3>,
-    vm: Vec<V3>,
-    drag: Vec<DragSample>,
-    d0: Vec<V3>,
-    /// Viscous stress of each element at the last Newton iteration (damped tether only).
-    visc: Vec<f64>,
-    tangent: BlockChain,
-    rhs: Vec<V3>,
-    delta: Vec<V3>,
-}
-
-impl Scratch {
-    fn resize(&mut self, nodes: usize) {
-        let z3 = V3::zeros();
-        for b in [
-            &mut self.dx,
-            &mut self.v1,
-            &mut self.a1,
-            &mut self.f,
-            &mut self.xm,
-            &mut self.vm,
-            &mut self.rhs,
-            &mut self.delta,
-        ] {
-            b.clear();
-            b.resize(nodes, z3);
-        }
-        self.drag.clear();
-        self.drag.resize(nodes, DragSample::default());
-        self.d0.clear();
-        self.d0.resize(nodes.saturating_sub(1), z3);
-        self.visc.clear();
-        self.visc.resize(nodes.saturating_sub(1), 0.0);
-        self.tangent.resize(nodes);
-    }
-
-    /// Solves the block-tridiagonal system: `delta = S⁻¹ rhs`. Returns false when a pivot
-    /// block is singular.
-    fn solve(&mut self) -> bool {
-        if !self.tangent.factor() {
-            return false;
-        }
-        self.tangent.solve(&mut self.rhs, &mut self.delta);
-        true
-    }
-}
 
 /// The implicit Newton scheme for one scene.
 #[derive(Debug, Clone, Copy)]

@@ -28,118 +28,16 @@
 
 use nalgebra::Matrix3;
 
-use super::chain::BlockChain;
 use super::config::{Convergence, CorrectorSolver};
 use super::model::Model;
+use super::newton_stop::{Branches, NewtonStop, Verdict};
 use super::params::GenAlphaParams;
+use super::scratch::MidpointScratch as Scratch;
 use super::state::{State, Workspace};
 use super::{AlgorithmicEnergy, StepFailure, StepInfo, Stepper};
 use crate::V3;
 use crate::forces::drag::{Aero, DragSample};
 use crate::forces::gravity::Gravity;
-
-/// The buffers of one mid-point step, owned by the [`Workspace`].
-#[derive(Debug, Default, Clone)]
-pub struct Scratch {
-    /// Position increment of the step being computed [m].
-    dx: Vec<V3>,
-    v1: Vec<V3>,
-    a1: Vec<V3>,
-    f: Vec<V3>,
-    f_cons: Vec<V3>,
-    xm: Vec<V3>,
-    vm: Vec<V3>,
-    drag: Vec<DragSample>,
-    /// Whether `drag` may hold a non-zero sample (cleared when a pass skips the model).
-    drag_live: bool,
-    d0: Vec<V3>,
-    eps1: Vec<f64>,
-    /// Viscous stress of each element at the last force evaluation (damped tether only).
-    visc: Vec<f64>,
-    /// One-pass, damped tether: increments `dt·v_n + ½dt²a_n` (the predicted mid-step
-    /// velocity) over which the viscous strain rate is taken.
-    dx_rate: Vec<V3>,
-    /// Newton corrector: the tangent and its factors (kept across steps), the residual and the
-    /// acceleration update.
-    tangent: BlockChain,
-    rhs: Vec<V3>,
-    delta: Vec<V3>,
-    /// The step size the kept factors were assembled for (0: none kept).
-    tangent_dt: f64,
-    /// The last step needed more than two passes on kept factors.
-    slow_last: bool,
-    /// Steps the Newton corrector runs on the full tangent before it tries the block-diagonal
-    /// one again (0: try it at the next step).
-    full_steps_left: u32,
-    /// Steps between two tries of the block-diagonal start: doubled after each failed try, up
-    /// to [`DIAGONAL_PROBE_MAX`], back to [`DIAGONAL_PROBE_MIN`] after a success.
-    probe_interval: u32,
-    /// `State::step` of the step whose pass built the kept factors.
-    factor_step: u64,
-    /// Each element's branch of the step stress when the kept factors were built
-    /// ([`branch`]); the contraction measured on them holds while no element leaves it.
-    factor_branch: Vec<u8>,
-    /// Whether drag acted when the kept factors were built.
-    factor_drag: bool,
-    /// The last two measurements of the contraction per step of age of kept factors (on the
-    /// current factors or earlier ones; ∞: none yet): kept factors `a` steps old are taken
-    /// to contract by `a` times the larger of the two.
-    contraction_per_step: [f64; 2],
-    /// The current factors' age [steps] at their last measurement (0: none): it is
-    /// extrapolated to twice that at most.
-    measured_age: u64,
-}
-
-impl Scratch {
-    fn resize(&mut self, nodes: usize) {
-        let z = V3::zeros();
-        for b in [
-            &mut self.dx,
-            &mut self.v1,
-            &mut self.a1,
-            &mut self.f,
-            &mut self.f_cons,
-            &mut self.xm,
-            &mut self.vm,
-            &mut self.dx_rate,
-            &mut self.rhs,
-            &mut self.delta,
-        ] {
-            b.clear();
-            b.resize(nodes, z);
-        }
-        self.drag.clear();
-        self.drag.resize(nodes, DragSample::default());
-        let elements = nodes.saturating_sub(1);
-        self.d0.clear();
-        self.d0.resize(elements, z);
-        self.eps1.clear();
-        self.eps1.resize(elements, 0.0);
-        self.visc.clear();
-        self.visc.resize(elements, 0.0);
-        self.factor_branch.clear();
-        self.factor_branch.resize(elements, 0);
-        self.contraction_per_step = [f64::INFINITY; 2];
-        self.measured_age = 0;
-        self.tangent.resize(nodes);
-        self.tangent_dt = 0.0;
-        self.slow_last = false;
-        self.full_steps_left = 0;
-        self.probe_interval = DIAGONAL_PROBE_MIN;
-    }
-
-    /// Marks the drag samples for clearing and drops the kept Newton factors (after the run
-    /// driver restored a saved state).
-    pub(crate) fn invalidate(&mut self) {
-        self.drag_live = true;
-        self.tangent_dt = 0.0;
-        self.slow_last = false;
-        self.full_steps_left = 0;
-        self.probe_interval = DIAGONAL_PROBE_MIN;
-        self.contraction_per_step = [f64::INFINITY; 2];
-        self.measured_age = 0;
-    }
-}
 
 /// The iteration mass used for drag in the corrector (NUMERICS §3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -401,197 +299,116 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
     /// (Eq. 6–7), the same stopping test on the change of `Δx` (Eq. 8 as a norm), so the same
     /// fixed point to the tolerance. Each pass evaluates every force once at the iterate and
     /// updates `a ← a + S⁻¹R` with the block-tridiagonal tangent
-    /// `S = (1 − α_m)M + β dt²·K_el + ½γ dt·C_drag` ([`Midpoint::assemble_tangent`]).
+    /// `S = (1 − α_m)M + β dt²·K_el + ½γ dt·C_drag` ([`Midpoint::assemble_tangent`]), or, on
+    /// the block-diagonal passes, takes the fixed-point update itself (its predictor, loop and
+    /// test, so a step the block diagonal settles is the fixed-point step bit for bit).
     ///
-    /// A step first tries the tangent's block diagonal `(1 − α_m)M + ½γ dt·C_drag`, whose
-    /// update is exactly the fixed-point iteration's (same predictor, same loop, same test):
-    /// where that converges in [`DIAGONAL_PASSES`] passes (a tether whose elastic coupling is
-    /// weak at this step) no solve is worth its cost and the step is the fixed-point step, bit
-    /// for bit. If it has not converged by then, the rest of the step and the next
-    /// [`DIAGONAL_PROBE_MIN`] steps (doubling after each further failure, up to
-    /// [`DIAGONAL_PROBE_MAX`]) run on the full tangent.
-    ///
-    /// Full-tangent factors are kept across passes and steps (modified Newton) and rebuilt at
-    /// the current iterate when a pass contracts the change by less than [`REFACTOR_RATIO`], at
-    /// the start of a step when the last one needed more than two full passes on kept factors,
-    /// when the step size changed, or after a restored state. A full-tangent step starts from
-    /// `a⁽⁰⁾ = a_n` with the consistent increment `Δx(a_n) = dt·v_n + ½dt²a_n` (the
-    /// fixed-point predictor is `dt·v_n`).
-    ///
-    /// Predicted stop (issue 17): where no drag acts, a full-tangent pass on factors built in
-    /// an earlier step also ends the step when the change the next pass would make, the kept
-    /// factors' contraction times this pass's change, is under half the tolerance
-    /// ([`PREDICTION_SAFETY`]), so that the accepted iterate lies within the tolerance of the
-    /// fixed point (the a-posteriori bound `θ/(1 − θ)·change` at θ ≤ ½). The contraction of
-    /// factors `a` steps old is taken as `a` times the larger of the last two measured per
-    /// step of age (each measured as the ratio of two successive changes on kept factors; in
-    /// a step that has two such passes, the larger of that ratio and the extrapolation), and
-    /// is extrapolated to at most twice the age of the factors' own last measurement. It is
-    /// not used with drag (the contraction read in one pass underestimates the slow error
-    /// components there: steps landed 4e-10 from the fixed point), on a damped tether, on
-    /// factors built in this step, or when an element's branch of the step stress differs
-    /// from the factors' or could change within the update ([`Midpoint::branches_hold`]).
-    /// A calm tether in vacuum thus takes one pass per step and a second at factor ages
-    /// 1, 3, 7, 15, … steps.
-    ///
-    /// Relaxation: when factors built at one pass contract the next change by less than
-    /// [`CYCLE_RATIO`], the rest of the step adds [`RELAXATION`] times Newton's update (same
-    /// fixed point): full Newton can cycle between two iterates when an element switches between
-    /// taut and slack from one to the next (the stability grid above Ω_iter). Returns (passes,
-    /// tangents built, nodes in the atmosphere at the last pass).
-    // Node loops index several buffers in step; indices read clearer than zips.
+    /// Which passes are block-diagonal, when the kept factors are rebuilt, when the update is
+    /// relaxed and when the step stops (the tolerance, or the predicted stop on the kept
+    /// factors' contraction) is the policy of [`NewtonStop`] (module
+    /// [`super::newton_stop`]); this function only runs the passes it asks for. A full-tangent
+    /// step starts from `a⁽⁰⁾ = a_n` with the consistent increment `Δx(a_n) = dt·v_n + ½dt²a_n`
+    /// (the fixed-point predictor is `dt·v_n`). Returns (passes, tangents built, nodes in the
+    /// atmosphere at the last pass). What the policy costs and saves: `docs/stepper.md`.
+    // The consistent start indexes several buffers in step; indices read clearer than zips.
     #[allow(clippy::needless_range_loop)]
     fn newton(
         &self,
         st: &mut State,
         sc: &mut Scratch,
+        stop: &mut NewtonStop,
         u: &Update,
         inv_dt: f64,
     ) -> Result<(u32, u32, usize), StepFailure> {
         let masses = self.model.masses;
         let n = masses.len();
         let conv = &self.convergence;
-        // Block-diagonal passes (the fixed-point iteration, from its predictor) while they
-        // converge in two; else the full tangent from the consistent start.
-        let mut diagonal = sc.full_steps_left == 0;
-        sc.full_steps_left = sc.full_steps_left.saturating_sub(1);
-        if !diagonal {
+        let undamped = self.model.tether.viscosity <= 0.0;
+        if !stop.begin(u.dt, st.step, conv, undamped) {
+            // The consistent start of a full-tangent step.
             let (v, a, a1) = (&st.v[..n], &st.a[..n], &sc.a1[..n]);
             let (dx, v1) = (&mut sc.dx[..n], &mut sc.v1[..n]);
             for i in 0..n {
                 (dx[i], v1[i]) = u.increments(v[i], a[i], a1[i]);
             }
         }
-        let mut passes = 0u32;
-        let mut tangents = 0u32;
-        let mut last_change = f64::INFINITY;
-        let mut refactor = sc.tangent_dt != u.dt || sc.slow_last;
-        let mut diagonal_passes = 0u32;
-        let undamped = self.model.tether.viscosity <= 0.0;
-        // Newton's update is halved for the rest of the step once fresh factors fail to
-        // contract (an element switching between taut and slack from one iterate to the next
-        // makes full Newton cycle between two iterates: issue 17, the stability grid).
-        let mut relax = 1.0;
-        let mut last_fresh = false;
         loop {
-            passes += 1;
             let inside = self.pass_forces(st, sc, inv_dt, false);
-            if diagonal {
+            let (change, scale, verdict) = if stop.on_diagonal() {
                 let (change, scale) =
                     fixed_point_update::<A>(u, masses, st, sc, inside, conv.position_floor)?;
-                if change <= conv.tolerance * scale {
-                    sc.probe_interval = DIAGONAL_PROBE_MIN;
-                    return Ok((passes, tangents, inside));
-                }
-                if passes >= conv.max_iterations {
-                    return Err(StepFailure::NotConverged {
-                        residual: change / scale,
-                    });
-                }
-                if passes >= DIAGONAL_PASSES {
-                    // Too slow: the rest of this step and the next ones on the full tangent.
-                    diagonal = false;
-                    diagonal_passes = passes;
-                    sc.full_steps_left = sc.probe_interval;
-                    sc.probe_interval = (2 * sc.probe_interval).min(DIAGONAL_PROBE_MAX);
-                }
-                continue;
-            }
-            residual(u, masses, &st.a, &sc.f, &sc.a1, &mut sc.rhs);
-            // Factors built at this pass: the change they give measures the old ones.
-            let fresh = refactor;
-            if refactor {
-                self.assemble_tangent(st, sc, u, inv_dt);
-                sc.factor_step = st.step;
-                sc.factor_drag = inside > 0;
-                sc.measured_age = 0;
-                tangents += 1;
-                if !sc.tangent.factor() {
-                    sc.tangent_dt = 0.0;
-                    return Err(StepFailure::NonFinite);
-                }
-                sc.tangent_dt = u.dt;
-                refactor = false;
-            }
-            sc.tangent.solve(&mut sc.rhs, &mut sc.delta);
-            if relax < 1.0 {
-                for d in &mut sc.delta[..n] {
-                    *d *= relax;
-                }
-            }
-            let (change2, norm2) = newton_update(
-                u, &st.v, &st.a, &sc.delta, &mut sc.a1, &mut sc.dx, &mut sc.v1,
-            );
-            if !(change2.is_finite() && norm2.is_finite()) {
-                sc.tangent_dt = 0.0;
-                return Err(StepFailure::NonFinite);
-            }
-            let scale = norm2.sqrt().max(conv.position_floor);
-            let change = change2.sqrt();
-            let full_passes = passes - diagonal_passes;
-            if last_fresh && change > CYCLE_RATIO * last_change {
-                relax = RELAXATION;
-            }
-            last_fresh = fresh;
-            // The kept factors' contraction: measured from the previous pass on them in this
-            // step, else extrapolated from the last step that measured it (predicted stop).
-            let age = st.step - sc.factor_step;
-            let measured = !fresh && last_change.is_finite();
-            let drag_free = inside == 0 && !sc.factor_drag;
-            if measured && age > 0 && drag_free {
-                let c = &mut sc.contraction_per_step;
-                *c = [c[1], change / last_change / age as f64];
-                sc.measured_age = age;
-            }
-            let per_step = sc.contraction_per_step[0].max(sc.contraction_per_step[1]);
-            if change <= conv.tolerance * scale {
-                sc.slow_last = full_passes > 2 && tangents == 0;
-                return Ok((passes, tangents, inside));
-            }
-            let contraction = if !drag_free || age == 0 || relax < 1.0 {
-                f64::INFINITY
-            } else if measured {
-                (change / last_change).max(per_step * age as f64)
-            } else if age <= 2 * sc.measured_age {
-                per_step * age as f64
+                (change, scale, stop.diagonal_pass(change, scale))
             } else {
-                f64::INFINITY
+                let (change, scale) = self.full_tangent_update(st, sc, stop, u, inv_dt, inside)?;
+                let branches = Branches {
+                    start: &st.strain,
+                    end: &sc.eps1,
+                    element_length: self.model.tether.element_length,
+                };
+                (
+                    change,
+                    scale,
+                    stop.full_pass(change, scale, inside > 0, &branches),
+                )
             };
-            if undamped
-                && contraction <= MAX_PREDICTED_CONTRACTION
-                && PREDICTION_SAFETY * contraction * change <= conv.tolerance * scale
-                && self.branches_hold(st, sc, change)
-            {
-                sc.slow_last = full_passes > 2 && tangents == 0;
-                return Ok((passes, tangents, inside));
+            if verdict.accepted() {
+                return Ok((stop.passes(), stop.tangents(), inside));
             }
-            if passes >= conv.max_iterations {
-                sc.tangent_dt = 0.0;
+            if verdict == Verdict::NotConverged {
                 return Err(StepFailure::NotConverged {
                     residual: change / scale,
                 });
             }
-            // A kept tangent that no longer contracts well (slack changed, the drag grew) is
-            // rebuilt at the current iterate: full Newton from there. The first change after a
-            // rebuild is the error the old factors left, not a measure of the new ones, so it
-            // does not trigger another (issue 17: that second build was wasted, and cost up
-            // to 0.8 tangents per step on a slack tether in air).
-            if !fresh && change > REFACTOR_RATIO * last_change {
-                refactor = true;
-            }
-            last_change = change;
         }
     }
 
-    /// Whether every element is on the branch of the step stress the kept factors were built
-    /// on, with its end strain further from zero than an update of `change` and the distance
-    /// left to the fixed point can move it (each at most `change` in `Δx`, so at most
-    /// `4·change/l₀` in strain).
-    fn branches_hold(&self, st: &State, sc: &Scratch, change: f64) -> bool {
-        let e = sc.factor_branch.len();
-        let margin = 4.0 * change / self.model.tether.element_length;
-        let (eps0, eps1, kept) = (&st.strain[..e], &sc.eps1[..e], &sc.factor_branch[..e]);
-        (0..e).all(|i| branch(eps0[i], eps1[i]) == kept[i] && eps1[i].abs() > margin)
+    /// One full-tangent Newton update from the forces of the pass in `sc.f`: the residual
+    /// (Eq. 6), new factors if the policy asks for them, `a ← a + relax·S⁻¹R` and the new
+    /// increments (Eq. 1–2). Returns the change of `Δx` and the scale of the stopping test.
+    fn full_tangent_update(
+        &self,
+        st: &State,
+        sc: &mut Scratch,
+        stop: &mut NewtonStop,
+        u: &Update,
+        inv_dt: f64,
+        inside: usize,
+    ) -> Result<(f64, f64), StepFailure> {
+        let masses = self.model.masses;
+        let n = masses.len();
+        residual(u, masses, &st.a, &sc.f, &sc.a1, &mut sc.rhs);
+        if stop.needs_tangent() {
+            self.assemble_tangent(st, sc, u, inv_dt);
+            let branches = Branches {
+                start: &st.strain,
+                end: &sc.eps1,
+                element_length: self.model.tether.element_length,
+            };
+            stop.tangent_built(inside > 0, &branches);
+            if !sc.tangent.factor() {
+                stop.drop_factors();
+                return Err(StepFailure::NonFinite);
+            }
+            stop.factored();
+        }
+        sc.tangent.solve(&mut sc.rhs, &mut sc.delta);
+        let relax = stop.relaxation();
+        if relax < 1.0 {
+            for d in &mut sc.delta[..n] {
+                *d *= relax;
+            }
+        }
+        let (change2, norm2) = newton_update(
+            u, &st.v, &st.a, &sc.delta, &mut sc.a1, &mut sc.dx, &mut sc.v1,
+        );
+        if !(change2.is_finite() && norm2.is_finite()) {
+            stop.drop_factors();
+            return Err(StepFailure::NonFinite);
+        }
+        Ok((
+            change2.sqrt(),
+            norm2.sqrt().max(self.convergence.position_floor),
+        ))
     }
 
     /// The converged corrector's tangent `S = −∂R/∂a` at the current iterate into
@@ -632,7 +449,6 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
             diag[i] = d;
         }
         for e in 0..n - 1 {
-            sc.factor_branch[e] = branch(eps0[e], eps1[e]);
             // θ = 0: the converged mode's energy-conserving step stress (with Kelvin–Voigt).
             let (stress, slope, _) =
                 tether.damped_dissipative_step_stress(eps0[e], eps1[e], 0.0, inv_dt);
@@ -648,46 +464,6 @@ impl<G: Gravity, A: Aero> Midpoint<'_, G, A> {
             t.set_element(e, Some(k));
         }
     }
-}
-
-/// Passes the Newton corrector gives the block-diagonal (fixed-point) update before it turns
-/// to the full tangent for the rest of the step: two is the least any converged step takes.
-pub const DIAGONAL_PASSES: u32 = 2;
-
-/// Steps on the full tangent after the first block-diagonal start that was too slow, before
-/// the next one is tried; each further failure doubles the wait (with a fixed 32-step wait
-/// the tries cost 2–3 % on a taut tether; doubling leaves one try per 512 steps there).
-pub const DIAGONAL_PROBE_MIN: u32 = 32;
-
-/// The longest wait between two tries of the block-diagonal start [steps].
-pub const DIAGONAL_PROBE_MAX: u32 = 512;
-
-/// A kept Newton tangent is rebuilt when a pass shrinks the change of `Δx` by less than this
-/// factor (the contraction a fresh tangent gives on a smooth step is far below it).
-pub const REFACTOR_RATIO: f64 = 0.01;
-
-/// Fresh factors whose first measured contraction (the change after the pass that built them
-/// over the change of that pass) exceeds this are not converging: the rest of the step takes
-/// relaxed updates.
-pub const CYCLE_RATIO: f64 = 0.5;
-
-/// The factor on Newton's update once fresh factors failed to contract ([`CYCLE_RATIO`]): the
-/// same fixed point, reached without the two-iterate cycle of a slack switch.
-pub const RELAXATION: f64 = 0.5;
-
-/// The Newton corrector stops one pass early when the change the next pass would make,
-/// predicted from the measured contraction, is this many times under the tolerance.
-pub const PREDICTION_SAFETY: f64 = 2.0;
-
-/// The largest contraction a predicted stop trusts (the distance left to the fixed point is
-/// then at most the last change).
-pub const MAX_PREDICTED_CONTRACTION: f64 = 0.5;
-
-/// An element's branch of the slack-safe step stress: which of its start and end strains are
-/// taut. The stress is smooth in the end strain within a branch.
-#[inline]
-fn branch(eps0: f64, eps1: f64) -> u8 {
-    u8::from(eps0 >= 0.0) | (u8::from(eps1 > 0.0) << 1)
 }
 
 /// Start-of-step element vectors and the predictor (Eq. 1–2).
@@ -707,6 +483,7 @@ impl<G: Gravity, A: Aero> Stepper for Midpoint<'_, G, A> {
     fn init(&self, ws: &mut Workspace, x0: &[V3], v0: &[V3]) {
         let sc = &mut ws.midpoint;
         sc.resize(x0.len());
+        ws.newton.resize(x0.len().saturating_sub(1));
         sc.drag_live = true;
         self.model
             .load(&mut ws.state, x0, v0, self.dt, &mut sc.f, &mut sc.drag);
@@ -717,7 +494,7 @@ impl<G: Gravity, A: Aero> Stepper for Midpoint<'_, G, A> {
     }
 
     fn step_dt(&self, ws: &mut Workspace, dt: f64) -> Result<StepInfo, StepFailure> {
-        let (st, sc) = (&mut ws.state, &mut ws.midpoint);
+        let (st, sc, stop) = (&mut ws.state, &mut ws.midpoint, &mut ws.newton);
         let masses = self.model.masses;
         let n = masses.len();
         let p = &self.params;
@@ -768,7 +545,7 @@ impl<G: Gravity, A: Aero> Stepper for Midpoint<'_, G, A> {
         let mut tangents = 0u32;
         let mut inside;
         if !one_pass && conv.solver == CorrectorSolver::Newton {
-            (iterations, tangents, inside) = self.newton(st, sc, &u, inv_dt)?;
+            (iterations, tangents, inside) = self.newton(st, sc, stop, &u, inv_dt)?;
         } else {
             loop {
                 iterations += 1;

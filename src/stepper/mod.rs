@@ -7,6 +7,9 @@
 //! - [`model`]: masses, tether, gravity and aero: what a force evaluation needs;
 //! - [`state`]: the integrated [`State`] and the reusable, allocation-free [`Workspace`];
 //! - [`chain`]: block-tridiagonal tangents of the chain and their block-Thomas factors;
+//! - `scratch`: the buffers each scheme works in, owned by the workspace;
+//! - [`newton_stop`]: when the converged mode's Newton corrector rebuilds its factors, relaxes
+//!   and stops (the predicted stop), with what it keeps across steps;
 //! - [`midpoint`]: the paper's α_f = 1/2 scheme with its one-pass and converged correctors
 //!   (Eq. 1–8), the one every scene shares;
 //! - [`implicit`]: Chung–Hulbert's implicit scheme solved by Newton's method on the
@@ -22,9 +25,11 @@ pub mod config;
 pub mod implicit;
 pub mod midpoint;
 pub mod model;
+pub mod newton_stop;
 pub mod ode;
 pub mod params;
 pub mod reference;
+mod scratch;
 pub mod spectrum;
 pub mod state;
 

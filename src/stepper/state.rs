@@ -2,12 +2,15 @@
 //!
 //! [`State`] is what every scheme advances and every observer reads: node positions,
 //! velocities, accelerations, element strains, time, step count and force counters.
-//! [`Workspace`] owns a state, the scratch buffers of each scheme (a scheme uses only its own)
-//! and the start-of-step copy of the step-halving retry. Buffers are resized, never shrunk,
+//! [`Workspace`] owns a state, the scratch buffers of each scheme (a scheme uses only its own;
+//! their types live in [`super::scratch`], below the schemes, so this file does not depend on
+//! the schemes that use it), the Newton corrector's stopping policy and the start-of-step copy
+//! of the step-halving retry. Buffers are resized, never shrunk,
 //! when a run of another size starts, so a campaign worker reuses one workspace run after run
 //! and a step allocates nothing.
 
-use super::{implicit, midpoint};
+use super::newton_stop::NewtonStop;
+use super::scratch::{ImplicitScratch, MidpointScratch};
 use crate::V3;
 use crate::forces::drag::Counters;
 
@@ -79,9 +82,12 @@ pub struct Workspace {
     /// The integrated state.
     pub state: State,
     /// Buffers of the mid-point scheme ([`super::Midpoint`]).
-    pub(crate) midpoint: midpoint::Scratch,
+    pub(crate) midpoint: MidpointScratch,
+    /// The stopping policy of the mid-point scheme's Newton corrector and what it keeps
+    /// across steps ([`super::newton_stop`]).
+    pub(crate) newton: NewtonStop,
     /// Buffers of the implicit scheme ([`super::Implicit`]).
-    pub(crate) implicit: implicit::Scratch,
+    pub(crate) implicit: ImplicitScratch,
     /// Start-of-step copy for the step-halving retry (sized on first use).
     saved: State,
 }
@@ -107,5 +113,6 @@ impl Workspace {
     pub fn restore_state(&mut self) {
         self.state.copy_from(&self.saved);
         self.midpoint.invalidate();
+        self.newton.reset();
     }
 }
