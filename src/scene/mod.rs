@@ -143,7 +143,10 @@ pub struct AssessSettings {
 }
 
 impl Scene {
-    /// Builds the scene arrays from a validated spec.
+    /// Builds the scene arrays from a validated spec: the gravity model, the lumped chain
+    /// (`Chain::of`), drag, the initial state, the duration and the step
+    /// (`StepChoice::of`), each derived quantity checked (`check_masses`,
+    /// `check_derived`).
     pub fn build(spec: &SceneSpec) -> Result<Scene, SpecError> {
         spec.validate()?;
         let planet = spec.planet();
@@ -153,72 +156,20 @@ impl Scene {
             }
             GravityModel::J2 => GravityChoice::J2(crate::forces::gravity::J2::new(&planet)),
         };
-
-        let t = &spec.tether;
-        let material = material_of(t);
-
-        let n = t.segments as usize;
-        let l0 = t.length_m / n as f64;
-        let area = std::f64::consts::PI * 0.25 * t.diameter_m * t.diameter_m;
-        let tether = ElasticTether {
-            element_length: l0,
-            area,
-            youngs_modulus: material.youngs_modulus,
-            viscosity: t.viscosity_pa_s,
-        };
-        let tether_mass = if t.massless {
-            0.0
-        } else {
-            material.density * area * t.length_m
-        };
-        let element_mass = tether_mass / n as f64;
-        let mut masses = vec![element_mass; n + 1];
-        masses[0] = 0.5 * element_mass + spec.orbiter.mass_kg;
-        masses[n] = 0.5 * element_mass + spec.probe.mass_kg;
-        check_masses(spec, &tether, tether_mass, &masses)?;
-
-        let drag = drag_of(spec, &planet, l0);
-
-        let (elements, x0, v0) = initial_state(spec, &planet, &masses, l0);
-        let r_ref = spec.altitude_reference_radius(&planet);
+        let Chain {
+            material,
+            tether,
+            tether_mass,
+            masses,
+        } = Chain::of(spec)?;
+        let drag = drag_of(spec, &planet, tether.element_length);
+        let (elements, x0, v0) = initial_state(spec, &planet, &masses, tether.element_length);
         let period = elements.period(planet.gm);
         let duration = spec
             .run
             .duration_s
             .unwrap_or_else(|| spec.run.duration_orbits.unwrap_or(1.0) * period);
-
-        // ω_max² ≤ max_i Σ_e 2 k_e / m_i (Gershgorin, NUMERICS §2).
-        let k = tether.stiffness_bound(spec.integrator.dt_design_strain);
-        let omega_max = (0..=n)
-            .map(|i| {
-                let elements_at_node = if n == 0 || i == 0 || i == n { 1.0 } else { 2.0 };
-                2.0 * k * elements_at_node / masses[i]
-            })
-            .fold(0.0f64, f64::max)
-            .sqrt();
-        // The true highest axial frequency (Sturm bisection on M^{-1/2} K M^{-1/2}).
-        let omega_exact = crate::stepper::spectrum::chain_omega_max(&masses, k);
-        let mode = spec.integrator.mode;
-        let dt_wanted = spec.integrator.step(omega_max, omega_exact);
-        if let Some(d) = spec.integrator.dt_s
-            && d > duration
-        {
-            // One step over the whole run is not what anyone meant (issue 16).
-            return Err(SpecError::new(
-                "integrator.dt_s",
-                d,
-                format!("a step no longer than the run's duration, {duration} s"),
-            ));
-        }
-        let steps = (duration / dt_wanted).ceil().max(1.0);
-        if steps > 1e12 {
-            return Err(SpecError::new(
-                "integrator.dt_s",
-                dt_wanted,
-                format!("a step giving at most 1e12 steps over {duration} s"),
-            ));
-        }
-        let dt = duration / steps;
+        let step = StepChoice::of(spec, &tether, &masses, duration)?;
         check_derived(&Derived {
             spec,
             masses: &masses,
@@ -227,14 +178,14 @@ impl Scene {
             v0: &v0,
             period,
             duration,
-            omega_max,
-            omega_exact,
-            dt,
-            steps,
+            omega_max: step.omega_max,
+            omega_exact: step.omega_exact,
+            dt: step.dt,
+            steps: step.steps,
         })?;
-
         Ok(Scene {
             name: spec.name.clone(),
+            altitude_reference_radius: spec.altitude_reference_radius(&planet),
             planet,
             gravity,
             drag,
@@ -244,15 +195,14 @@ impl Scene {
             masses,
             x0,
             v0,
-            mode,
+            mode: spec.integrator.mode,
             params: spec.integrator.params(),
-            dt,
-            steps: steps as u64,
-            omega_max,
-            omega_exact,
+            dt: step.dt,
+            steps: step.steps as u64,
+            omega_max: step.omega_max,
+            omega_exact: step.omega_exact,
             max_step_halvings: spec.integrator.max_step_halvings,
             convergence: spec.integrator.convergence(),
-            altitude_reference_radius: r_ref,
             post_pass_time: spec.run.post_pass_time_s,
             energy_growth_limit: spec.run.energy_growth_limit,
             energy_every: spec.run.energy_every,
@@ -287,6 +237,107 @@ impl Scene {
     /// Simulated duration [s].
     pub fn duration(&self) -> f64 {
         self.dt * self.steps as f64
+    }
+}
+
+/// The lumped chain of a scene: the tether's material and element law, its mass, and the node
+/// masses (half an element's mass at each end of every element, plus the orbiter at node 0
+/// and the probe at the last).
+struct Chain {
+    material: Material,
+    tether: ElasticTether,
+    tether_mass: f64,
+    masses: Vec<f64>,
+}
+
+impl Chain {
+    /// The chain of `spec`'s tether, its masses checked ([`check_masses`]).
+    fn of(spec: &SceneSpec) -> Result<Chain, SpecError> {
+        let t = &spec.tether;
+        let material = material_of(t);
+        let n = t.segments as usize;
+        let area = std::f64::consts::PI * 0.25 * t.diameter_m * t.diameter_m;
+        let tether = ElasticTether {
+            element_length: t.length_m / n as f64,
+            area,
+            youngs_modulus: material.youngs_modulus,
+            viscosity: t.viscosity_pa_s,
+        };
+        let tether_mass = if t.massless {
+            0.0
+        } else {
+            material.density * area * t.length_m
+        };
+        let element_mass = tether_mass / n as f64;
+        let mut masses = vec![element_mass; n + 1];
+        masses[0] = 0.5 * element_mass + spec.orbiter.mass_kg;
+        masses[n] = 0.5 * element_mass + spec.probe.mass_kg;
+        check_masses(spec, &tether, tether_mass, &masses)?;
+        Ok(Chain {
+            material,
+            tether,
+            tether_mass,
+            masses,
+        })
+    }
+}
+
+/// The step of a scene: the highest axial frequency bounds, and the step fitted to the
+/// duration (`steps` whole steps of `dt`).
+struct StepChoice {
+    omega_max: f64,
+    omega_exact: f64,
+    dt: f64,
+    steps: f64,
+}
+
+impl StepChoice {
+    /// The step `spec.integrator` asks for (`IntegratorSpec::step`, NUMERICS §2), fitted to
+    /// `duration`: a given `dt_s` may not exceed the duration, and the run may not exceed 1e12
+    /// steps.
+    fn of(
+        spec: &SceneSpec,
+        tether: &ElasticTether,
+        masses: &[f64],
+        duration: f64,
+    ) -> Result<StepChoice, SpecError> {
+        let n = masses.len() - 1;
+        // ω_max² ≤ max_i Σ_e 2 k_e / m_i (Gershgorin, NUMERICS §2).
+        let k = tether.stiffness_bound(spec.integrator.dt_design_strain);
+        let omega_max = (0..=n)
+            .map(|i| {
+                let elements_at_node = if n == 0 || i == 0 || i == n { 1.0 } else { 2.0 };
+                2.0 * k * elements_at_node / masses[i]
+            })
+            .fold(0.0f64, f64::max)
+            .sqrt();
+        // The true highest axial frequency (Sturm bisection on M^{-1/2} K M^{-1/2}).
+        let omega_exact = crate::stepper::spectrum::chain_omega_max(masses, k);
+        let dt_wanted = spec.integrator.step(omega_max, omega_exact);
+        if let Some(d) = spec.integrator.dt_s
+            && d > duration
+        {
+            // One step over the whole run is not what anyone meant (issue 16).
+            return Err(SpecError::new(
+                "integrator.dt_s",
+                d,
+                format!("a step no longer than the run's duration, {duration} s"),
+            ));
+        }
+        let steps = (duration / dt_wanted).ceil().max(1.0);
+        if steps > 1e12 {
+            return Err(SpecError::new(
+                "integrator.dt_s",
+                dt_wanted,
+                format!("a step giving at most 1e12 steps over {duration} s"),
+            ));
+        }
+        Ok(StepChoice {
+            omega_max,
+            omega_exact,
+            dt: duration / steps,
+            steps,
+        })
     }
 }
 
