@@ -275,33 +275,51 @@ fn issue5_one_pass_at_weak_damping_needs_the_smaller_automatic_step_through_slac
     assert!(new.dt < 0.12 * s.dt, "{} vs {}", new.dt, s.dt);
 }
 
-/// Why a run of the grid below the stability limit (q = 0.5, 0.98; retries off) may end other
-/// than `ok`: the measured classes, each a guard catching something near the limit that the
-/// linear stability limit does not see. `None`: the run has no business failing.
-fn known_below_limit_failure(c: &Case, status: Status) -> Option<&'static str> {
-    match (c.mode, status) {
+/// The status each run of the grid below the stability limit (q = 0.5, 0.98; retries off) is
+/// expected to end with, and why; `Ok` for every run not listed. Each listed class is a guard
+/// catching something near the limit that the linear stability limit does not see; a listed
+/// run that ends ok, or any other status, fails the test as much as an unlisted run that fails.
+fn expected_below_limit(c: &Case) -> (Status, &'static str) {
+    match c.mode {
         // The fixed point contracts by (Ω/Ω_iter)² ≈ q² = 0.96 per pass on the highest mode
         // (NUMERICS §2): the 50-pass cap is too few. The corrector, not the scheme; the
         // step-halving retry cures it (`step_halving_retry_rescues_the_converged_corrector`).
-        (StepperMode::Converged, Status::CorrectorFailed) if c.multiple == Some(0.98) => {
-            Some("converged: fixed-point cap at q = 0.98")
+        // The one exception is the 384-segment 0.2 mm tether at ρ_b = 0.
+        StepperMode::Converged
+            if c.multiple == Some(0.98)
+                && !(c.segments == 384 && c.diameter == 0.0002 && c.rho_b == 0.0) =>
+        {
+            (
+                Status::CorrectorFailed,
+                "converged: fixed-point cap at q = 0.98",
+            )
         }
         // The one-pass force is not energy-consistent through slack/taut transitions; on the
         // 10 mm link (9x heavier than its end masses, its ends go slack) weak damping lets the
-        // snap events pump energy past the tight guard (docs/stability.md, automatic step).
-        (StepperMode::OnePass, Status::EnergyGrowth)
-            if c.diameter == 0.01 && c.rho_b >= 0.9 && c.segments >= 6 =>
+        // snap events pump energy past the tight guard (docs/stability.md, automatic step):
+        // at q = 0.5 on 6, 24 and 96 segments, at q = 0.98 on 6 to 384.
+        StepperMode::OnePass
+            if c.diameter == 0.01
+                && c.rho_b >= 0.9
+                && c.segments >= 6
+                && (c.segments <= 96 || c.multiple == Some(0.98)) =>
         {
-            Some("one-pass: slack-driven energy error, 10 mm link, rho_b >= 0.9")
+            (
+                Status::EnergyGrowth,
+                "one-pass: slack-driven energy error, 10 mm link, rho_b >= 0.9",
+            )
         }
         // The two-mass link 2 % below the limit: the energy of the near-limit oscillation
-        // swings past the 1e-3 guard at its first evaluation (step 8).
-        (StepperMode::OnePass, Status::EnergyGrowth)
-            if c.segments == 1 && c.multiple == Some(0.98) =>
+        // swings past the 1e-3 guard at its first evaluation (step 8), from ρ_b = 0.25 on the
+        // 0.2 mm link and from ρ_b = 0.5 on the 2 and 10 mm ones.
+        StepperMode::OnePass
+            if c.segments == 1
+                && c.multiple == Some(0.98)
+                && c.rho_b >= if c.diameter == 0.0002 { 0.25 } else { 0.5 } =>
         {
-            Some("one-pass: N = 1 link at q = 0.98")
+            (Status::EnergyGrowth, "one-pass: N = 1 link at q = 0.98")
         }
-        _ => None,
+        _ => (Status::Ok, "ok"),
     }
 }
 
@@ -316,8 +334,8 @@ fn stable_runs_have_bounded_energy_and_limits_are_detected() {
         &[StepperMode::OnePass, StepperMode::Converged],
         &[Some(1.02), Some(1.1)],
     );
-    // Below the limit every run ends ok with bounded energy, except the classes of
-    // `known_below_limit_failure`. Measured: 202 of the 300 runs ok (largest rise 9.6e-4);
+    // Below the limit every run ends with the status `expected_below_limit` gives it: ok with
+    // bounded energy, or the status of its class. Measured: 202 of the 300 runs ok (largest rise 9.6e-4);
     // 74 converged corrector_failed at q = 0.98 (all but N = 384, 0.2 mm, ρ_b = 0); 24 one-pass
     // energy_growth: 14 on the 10 mm link at ρ_b ≥ 0.9 (q = 0.5: N = 6, 24, 96; q = 0.98:
     // N = 6…384), 10 on the N = 1 link at q = 0.98 (ρ_b ≥ 0.25 at 0.2 mm, ≥ 0.5 at 2 and 10 mm).
@@ -330,10 +348,18 @@ fn stable_runs_have_bounded_energy_and_limits_are_detected() {
     // has (Ω ≤ 0.83 of it, `automatic_step_is_stable_on_every_stability_case`).
     let mut ok_below = 0;
     let mut max_growth = f64::NEG_INFINITY;
-    let mut known = std::collections::BTreeMap::<&str, usize>::new();
-    let mut unexplained = Vec::new();
+    let mut expected_failures = std::collections::BTreeMap::<&str, usize>::new();
+    let mut unexpected = Vec::new();
     for c in &below {
         let s = run(c);
+        let (status, class) = expected_below_limit(c);
+        if status != Status::Ok {
+            *expected_failures.entry(class).or_default() += 1;
+        }
+        if s.status != status {
+            unexpected.push((*c, status, s.status, s.energy_growth_max, s.status_detail));
+            continue;
+        }
         if s.status == Status::Ok {
             ok_below += 1;
             // Bounded energy: finite, never above the guard (1e-3 of the internal energy).
@@ -346,20 +372,22 @@ fn stable_runs_have_bounded_energy_and_limits_are_detected() {
                 // Exact conservation at ρ_b = 1 (NUMERICS §2): a stable run drifts < 1e-6.
                 assert!(s.energy_growth_max < 1e-6, "{c:?}: {}", s.energy_growth_max);
             }
-        } else if let Some(class) = known_below_limit_failure(c, s.status) {
-            *known.entry(class).or_default() += 1;
-        } else {
-            unexplained.push((*c, s.status, s.energy_growth_max, s.status_detail));
         }
     }
     eprintln!(
-        "below the limit: {ok_below}/{} ok, largest energy rise {max_growth:.3e} of the internal energy; known failures {known:?}",
+        "below the limit: {ok_below}/{} ok, largest energy rise {max_growth:.3e} of the internal energy; expected failures {expected_failures:?}",
         below.len()
     );
+    // The expectations themselves (the measured classes of the comment above).
+    assert_eq!(
+        expected_failures.values().sum::<usize>(),
+        74 + 14 + 10,
+        "{expected_failures:?}"
+    );
     assert!(
-        unexplained.is_empty(),
-        "{} runs below the limit failed outside the known classes: {unexplained:?}",
-        unexplained.len()
+        unexpected.is_empty(),
+        "{} runs below the limit did not end as expected (case, expected, got, energy rise, detail): {unexpected:?}",
+        unexpected.len()
     );
     // Beyond the limit: never ok. The campaign's guards are the tight energy guard (1e-3) and
     // the slack-chatter guard (default 8 steps); without the latter one case ended ok (N = 1,
