@@ -198,6 +198,16 @@ fn apoapse_48_air<const WITH_AIR: usize>(bencher: Bencher, mode: &str) {
 /// the one-pass corrector, all three at the converged scene's step (the same dt), on the
 /// aerobraking tether of 6, 24 and 96 segments from periapse; `WITH_AIR` 1 = in the
 /// atmosphere, 0 = without it. The ratio newton / one-pass is the issue's step-cost ratio.
+///
+/// Goals of the Newton solver's tuning (the pass counts behind these timings; they were test
+/// assertions until issue 29, and a tuning change may trade them, not the fixed point, which
+/// `tests/newton_corrector.rs` holds): over the first 300 steps from periapse Newton takes
+/// fewer passes per step than the fixed-point iteration on 6 and 24 segments in air and in
+/// vacuum and on 96 in air; on 24 segments in vacuum fewer than 1.5 passes per step (the
+/// predicted stop); on 24 segments in air over the first 600 steps at most one tangent per
+/// step and at most 1 % of steps building two or more (a rebuilt tangent is judged from its
+/// second pass). Counted by `examples/profile_step newton N STEPS air|vacuum` (passes,
+/// tangents and steps that built two per step); `benches/README.md` has the counts.
 #[divan::bench(args = ["one-pass", "newton", "fixed-point"], consts = [0, 1])]
 fn corrector_same_dt_6<const WITH_AIR: usize>(bencher: Bencher, solver: &str) {
     same_dt(bencher, 6, WITH_AIR == 1, solver);

@@ -28,20 +28,26 @@ fn repeat<S: Stepper>(scene: &Scene, st: &S, k: u64, reps: u32) -> (f64, f64, f6
     let mut best = f64::INFINITY;
     let mut iters = 0u64;
     let mut tangents = 0u64;
+    let mut built_twice = 0u64;
     let total = std::time::Instant::now();
     for _ in 0..reps {
         st.init(&mut ws, &scene.x0, &scene.v0);
         let t = std::time::Instant::now();
         iters = 0;
         tangents = 0;
+        built_twice = 0;
         for _ in 0..k {
             let info = st.step(&mut ws).expect("step");
             iters += info.iterations as u64;
             tangents += info.tangents as u64;
+            built_twice += u64::from(info.tangents >= 2);
         }
         best = best.min(t.elapsed().as_secs_f64() / k as f64);
     }
-    eprintln!("tangents/step {:.3}", tangents as f64 / k as f64);
+    eprintln!(
+        "tangents/step {:.3}, steps that built two or more {built_twice}",
+        tangents as f64 / k as f64
+    );
     (iters as f64 / k as f64, best, total.elapsed().as_secs_f64())
 }
 
