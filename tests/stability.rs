@@ -703,7 +703,7 @@ fn automatic_step_on_the_extreme_scenes() {
 /// (384 segments at ρ_b = 1, and after the predicted stop 96 segments at ρ_b = 1 too:
 /// `corrector_failed`, the change repeating to four digits for 50 passes); a fresh tangent
 /// that does not contract now halves the update for the rest of the step
-/// (`midpoint::RELAXATION`), which the ready campaigns never trigger (their tables are
+/// (`newton_stop::RELAXATION`), which the ready campaigns never trigger (their tables are
 /// identical with and without it).
 #[test]
 fn issue17_newton_above_the_fixed_point_limit_does_not_cycle() {

@@ -3,7 +3,7 @@
 //! [`State`] is what every scheme advances and every observer reads: node positions,
 //! velocities, accelerations, element strains, time, step count and force counters.
 //! [`Workspace`] owns a state, the scratch buffers of each scheme (a scheme uses only its own;
-//! their types live in [`super::scratch`], below the schemes, so this file does not depend on
+//! their types live in `stepper::scratch`, below the schemes, so this file does not depend on
 //! the schemes that use it), the Newton corrector's stopping policy and the start-of-step copy
 //! of the step-halving retry. Buffers are resized, never shrunk,
 //! when a run of another size starts, so a campaign worker reuses one workspace run after run
