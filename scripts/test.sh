@@ -8,6 +8,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+# The project's rule of at most 120 lines per function (issue 29), kept like a test.
+python3 scripts/fn_lengths.py --top 0 src
+
 cargo test --profile test-opt --all-targets
 cargo test --profile test-opt --doc
 

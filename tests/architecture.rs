@@ -42,10 +42,9 @@ const LAYERS: &[&[&str]] = &[
 /// File-to-file imports that close a cycle inside one module and are known. Each must still
 /// occur and still lie on a cycle, so that the list cannot outlive the cycle it excuses.
 const ALLOWED_CYCLE_EDGES: &[(&str, &str)] = &[
-    // The stepper's Workspace owns each scheme's scratch buffers, so `state.rs` imports the
-    // schemes that import it (issue 29, item 4: being removed on the stepper branch).
-    ("stepper/state.rs", "stepper/midpoint.rs"),
-    ("stepper/state.rs", "stepper/implicit.rs"),
+    // Empty since issue 29 item 4 moved the schemes' scratch buffers to `stepper/scratch.rs`
+    // (the stepper's state.rs ↔ midpoint.rs/implicit.rs cycle). A pair added here must still
+    // close a cycle, or the test fails.
 ];
 
 /// One crate-internal import.

@@ -54,45 +54,63 @@ impl fmt::Display for Warning {
 /// [`Scene::tether_mass`](super::Scene::tether_mass)), in key order of the spec.
 pub fn warnings(spec: &SceneSpec, tether_mass_kg: f64) -> Vec<Warning> {
     let mut out = Vec::new();
-    let mut warn = |key: &str, value: f64, why: String| {
-        out.push(Warning {
-            key: key.to_string(),
-            value,
-            why,
-        })
-    };
-    if spec.atmosphere.model != AtmosphereModel::None {
-        let h = spec.atmosphere.scale_height_m;
-        if h < MIN_SCALE_HEIGHT_M {
-            warn(
-                "atmosphere.scale_height_m",
-                h,
-                format!(
-                    "a scale height under {:.0} km (Mars's is 6-11 km); in km? {h} km is {:e} m",
-                    MIN_SCALE_HEIGHT_M / 1e3,
-                    h * 1e3
-                ),
-            );
-        }
-        let k = spec.atmosphere.density_scale;
-        let (lo, hi) = DENSITY_SCALE_RANGE;
-        if !(lo..=hi).contains(&k) {
-            warn(
-                "atmosphere.density_scale",
-                k,
-                format!(
-                    "a density factor outside {lo}-{hi} (Mars's thermosphere varies by a factor \
-                     of a few, dust storms included)"
-                ),
-            );
-        }
+    atmosphere(spec, &mut out);
+    bodies_and_tether(spec, tether_mass_kg, &mut out);
+    orbit(spec, tether_mass_kg, &mut out);
+    material(spec, &mut out);
+    out
+}
+
+fn warn(out: &mut Vec<Warning>, key: &str, value: f64, why: String) {
+    out.push(Warning {
+        key: key.to_string(),
+        value,
+        why,
+    });
+}
+
+/// Scale height and density scale, when the scene has an atmosphere.
+fn atmosphere(spec: &SceneSpec, out: &mut Vec<Warning>) {
+    if spec.atmosphere.model == AtmosphereModel::None {
+        return;
     }
+    let h = spec.atmosphere.scale_height_m;
+    if h < MIN_SCALE_HEIGHT_M {
+        warn(
+            out,
+            "atmosphere.scale_height_m",
+            h,
+            format!(
+                "a scale height under {:.0} km (Mars's is 6-11 km); in km? {h} km is {:e} m",
+                MIN_SCALE_HEIGHT_M / 1e3,
+                h * 1e3
+            ),
+        );
+    }
+    let k = spec.atmosphere.density_scale;
+    let (lo, hi) = DENSITY_SCALE_RANGE;
+    if !(lo..=hi).contains(&k) {
+        warn(
+            out,
+            "atmosphere.density_scale",
+            k,
+            format!(
+                "a density factor outside {lo}-{hi} (Mars's thermosphere varies by a factor \
+                 of a few, dust storms included)"
+            ),
+        );
+    }
+}
+
+/// End masses, and the tether's mass and diameter against them.
+fn bodies_and_tether(spec: &SceneSpec, tether_mass_kg: f64, out: &mut Vec<Warning>) {
     for (key, m) in [
         ("orbiter.mass_kg", spec.orbiter.mass_kg),
         ("probe.mass_kg", spec.probe.mass_kg),
     ] {
         if m > MAX_END_MASS_KG {
             warn(
+                out,
                 key,
                 m,
                 format!(
@@ -103,42 +121,37 @@ pub fn warnings(spec: &SceneSpec, tether_mass_kg: f64) -> Vec<Warning> {
             );
         }
     }
-    let t = &spec.tether;
+    let d = spec.tether.diameter_m;
     let ends = spec.orbiter.mass_kg + spec.probe.mass_kg;
+    let in_mm = format!("; in mm? {d} mm is {:e} m", d * 1e-3);
     if tether_mass_kg > MAX_TETHER_TO_END_MASS * ends {
         warn(
+            out,
             "tether.diameter_m",
-            t.diameter_m,
+            d,
             format!(
                 "the tether weighs {tether_mass_kg:.3e} kg, {:.1e} times the orbiter and probe \
                  ({ends:.0} kg){}",
                 tether_mass_kg / ends,
-                if t.diameter_m > 1e-3 {
-                    format!(
-                        "; in mm? {} mm is {:e} m",
-                        t.diameter_m,
-                        t.diameter_m * 1e-3
-                    )
-                } else {
-                    String::new()
-                }
+                if d > 1e-3 { in_mm.as_str() } else { "" }
             ),
         );
-    } else if t.diameter_m > MAX_DIAMETER_M {
+    } else if d > MAX_DIAMETER_M {
         warn(
+            out,
             "tether.diameter_m",
-            t.diameter_m,
-            format!(
-                "a diameter above {:.0} cm; in mm? {} mm is {:e} m",
-                MAX_DIAMETER_M * 100.0,
-                t.diameter_m,
-                t.diameter_m * 1e-3
-            ),
+            d,
+            format!("a diameter above {:.0} cm{in_mm}", MAX_DIAMETER_M * 100.0),
         );
     }
+}
+
+/// The periapse, and the probe's depth below the centre of mass at it.
+fn orbit(spec: &SceneSpec, tether_mass_kg: f64, out: &mut Vec<Warning>) {
     let h = spec.orbit.periapse_altitude_m;
     if h < MIN_PERIAPSE_ALTITUDE_M {
         warn(
+            out,
             "orbit.periapse_altitude_m",
             h,
             format!(
@@ -151,22 +164,30 @@ pub fn warnings(spec: &SceneSpec, tether_mass_kg: f64) -> Vec<Warning> {
                 }
             ),
         );
-    } else {
-        // A straight tether hanging radially: the probe lies below the centre of mass by
-        // L (m_orbiter + m_tether/2) / (m_orbiter + m_probe + m_tether).
-        let m_o = spec.orbiter.mass_kg;
-        let below = t.length_m * (m_o + 0.5 * tether_mass_kg) / (ends + tether_mass_kg);
-        if below > h {
-            warn(
-                "tether.length_m",
-                t.length_m,
-                format!(
-                    "hanging straight below the centre of mass at periapse ({h} m), the probe \
-                     would be {below:.4e} m below it: under the surface"
-                ),
-            );
-        }
+        return;
     }
+    // A straight tether hanging radially: the probe lies below the centre of mass by
+    // L (m_orbiter + m_tether/2) / (m_orbiter + m_probe + m_tether).
+    let t = &spec.tether;
+    let m_o = spec.orbiter.mass_kg;
+    let total = m_o + spec.probe.mass_kg + tether_mass_kg;
+    let below = t.length_m * (m_o + 0.5 * tether_mass_kg) / total;
+    if below > h {
+        warn(
+            out,
+            "tether.length_m",
+            t.length_m,
+            format!(
+                "hanging straight below the centre of mass at periapse ({h} m), the probe \
+                 would be {below:.4e} m below it: under the surface"
+            ),
+        );
+    }
+}
+
+/// Overrides of the material's modulus and strength.
+fn material(spec: &SceneSpec, out: &mut Vec<Warning>) {
+    let t = &spec.tether;
     for (key, v, min, what) in [
         (
             "tether.youngs_modulus_pa",
@@ -185,13 +206,13 @@ pub fn warnings(spec: &SceneSpec, tether_mass_kg: f64) -> Vec<Warning> {
             && v < min
         {
             warn(
+                out,
                 key,
                 v,
                 format!("under {min:e} Pa (polymer fibres: 1e9-1e11 Pa); in {what}?"),
             );
         }
     }
-    out
 }
 
 #[cfg(test)]
