@@ -1,5 +1,6 @@
 //! Small statistics used by the studies: the one-sided Clopper–Pearson upper confidence bound of
-//! a binomial proportion (chance-constrained sizing, [`crate::sizing`]).
+//! a binomial proportion (chance-constrained sizing, [`crate::sizing`]) and the two-sided
+//! Clopper–Pearson interval (probability of success, [`crate::target`]).
 //!
 //! **Clopper–Pearson** (Clopper & Pearson, *Biometrika* 26, 1934): after `x` failures in `n`
 //! independent trials, the one-sided upper bound `p_u` at confidence `c` is the failure
@@ -14,6 +15,28 @@
 //! `x < n`, and `p_u = 1` for `x = n`. At `x = 0` it has the closed form `1 − (1 − c)^(1/n)`
 //! (≈ 3/n at 95 %: the "rule of three"). The bound is *exact* (conservative): its coverage is at
 //! least `c` for every true probability.
+
+/// The two-sided Clopper–Pearson interval `(p_l, p_u)` of a proportion after `successes` of
+/// `samples` trials, at `confidence` `c` in (0, 1), each side holding `(1 − c)/2`:
+/// `p_l = I⁻¹_{(1−c)/2}(x, n − x + 1)` (0 at `x = 0`) and `p_u = I⁻¹_{(1+c)/2}(x + 1, n − x)`
+/// (1 at `x = n`). Built from [`clopper_pearson_upper`] at confidence `(1 + c)/2`: `p_u` of the
+/// successes, and `p_l = 1 −` the upper bound of the `n − x` failures (the beta law's symmetry
+/// `I_p(a, b) = 1 − I_{1−p}(b, a)`). At `x = 0`, `p_u = 1 − ((1 − c)/2)^(1/n)`; at `x = n`,
+/// `p_l = ((1 − c)/2)^(1/n)`. Exact (conservative): coverage ≥ `c` for every true proportion.
+/// `(NaN, NaN)` when `samples` is 0, `successes > samples` or `confidence` is outside (0, 1).
+pub fn clopper_pearson_interval(successes: u64, samples: u64, confidence: f64) -> (f64, f64) {
+    if samples == 0 || successes > samples || !(confidence > 0.0 && confidence < 1.0) {
+        return (f64::NAN, f64::NAN);
+    }
+    let side = 0.5 * (1.0 + confidence);
+    let upper = clopper_pearson_upper(successes, samples, side);
+    let lower = if successes == 0 {
+        0.0
+    } else {
+        1.0 - clopper_pearson_upper(samples - successes, samples, side)
+    };
+    (lower, upper)
+}
 
 /// The one-sided Clopper–Pearson upper bound of a failure probability after `failures` of
 /// `samples` trials, at `confidence` in (0, 1): `I⁻¹_confidence(failures + 1, samples −
@@ -97,6 +120,52 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// P(X ≥ x; n, p) = 1 − P(X ≤ x − 1).
+    fn binomial_sf(x: u64, n: u64, p: f64) -> f64 {
+        if x == 0 {
+            1.0
+        } else {
+            1.0 - binomial_cdf(x - 1, n, p)
+        }
+    }
+
+    #[test]
+    fn two_sided_interval_closed_forms_and_tails() {
+        for n in [1u64, 7, 30, 100] {
+            let a = 0.5 * (1.0 - 0.95f64);
+            let (l, u) = clopper_pearson_interval(0, n, 0.95);
+            assert_eq!(l, 0.0);
+            assert!(
+                (u - (1.0 - a.powf(1.0 / n as f64))).abs() < 1e-14,
+                "n {n}: {u}"
+            );
+            let (l, u) = clopper_pearson_interval(n, n, 0.95);
+            assert_eq!(u, 1.0);
+            assert!((l - a.powf(1.0 / n as f64)).abs() < 1e-12, "n {n}: {l}");
+        }
+        // Each tail holds (1 − c)/2: P(X ≥ x; p_l) = P(X ≤ x; p_u) = (1 − c)/2.
+        for n in [5u64, 30, 101] {
+            for x in 1..n {
+                for c in [0.9, 0.95] {
+                    let (l, u) = clopper_pearson_interval(x, n, c);
+                    assert!(0.0 < l && l < x as f64 / n as f64 && (x as f64 / n as f64) < u);
+                    let tail = 0.5 * (1.0 - c);
+                    assert!((binomial_sf(x, n, l) - tail).abs() < 1e-9, "x {x} n {n}");
+                    assert!((binomial_cdf(x, n, u) - tail).abs() < 1e-9, "x {x} n {n}");
+                }
+            }
+        }
+        // 5 of 10 at 95 %: 0.1871 .. 0.8129 (the usual tables of exact binomial limits).
+        let (l, u) = clopper_pearson_interval(5, 10, 0.95);
+        assert!(
+            (l - 0.1871).abs() < 5e-5 && (u - 0.8129).abs() < 5e-5,
+            "{l} {u}"
+        );
+        assert!(clopper_pearson_interval(0, 0, 0.95).0.is_nan());
+        assert!(clopper_pearson_interval(3, 2, 0.95).1.is_nan());
+        assert!(clopper_pearson_interval(1, 2, 1.0).0.is_nan());
     }
 
     #[test]

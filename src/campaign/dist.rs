@@ -220,6 +220,38 @@ impl Law {
         }
     }
 
+    /// The law's standard deviation: `sigma` (normal); `(high − low)/√12` (uniform);
+    /// `√((e^{σ²} − 1)·e^{2μ + σ²})` (log-normal); for the truncated normal with `α, β` the bounds
+    /// in units of `sigma` from `mean` and `Z = Φ(β) − Φ(α)`,
+    /// `sigma·√(1 + (αφ(α) − βφ(β))/Z − ((φ(α) − φ(β))/Z)²)` (an infinite bound's terms are 0).
+    /// A caveat: a dispersion that is integer-rounded or clamped by the scene is not this.
+    pub fn std_dev(&self) -> f64 {
+        match *self {
+            Law::Normal { sigma, .. } => sigma,
+            Law::Uniform { low, high } => (high - low) / 12f64.sqrt(),
+            Law::LogNormal { mean, sigma } => {
+                let s2 = sigma * sigma;
+                (s2.exp_m1() * (2.0 * mean + s2).exp()).sqrt()
+            }
+            Law::TruncatedNormal {
+                mean,
+                sigma,
+                low,
+                high,
+            } => {
+                if sigma == 0.0 {
+                    return 0.0;
+                }
+                let pdf = |x: f64| if x.is_finite() { pdf(x) } else { 0.0 };
+                let xpdf = |x: f64| if x.is_finite() { x * pdf(x) } else { 0.0 };
+                let (a, b) = ((low - mean) / sigma, (high - mean) / sigma);
+                let z = standard_mass(a, b);
+                let m = (pdf(a) - pdf(b)) / z;
+                sigma * (1.0 + (xpdf(a) - xpdf(b)) / z - m * m).max(0.0).sqrt()
+            }
+        }
+    }
+
     /// One draw.
     pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
         match *self {
@@ -405,6 +437,52 @@ mod tests {
             assert!(
                 (mean - expected).abs() < 0.03,
                 "[{a}, {b}]: mean {mean} vs {expected}"
+            );
+        }
+    }
+
+    /// The standard deviations against closed forms and against the sample spread of draws.
+    #[test]
+    fn standard_deviations() {
+        let n = Law::Normal {
+            mean: 3.0,
+            sigma: 2.0,
+        };
+        assert_eq!(n.std_dev(), 2.0);
+        let u = Law::Uniform {
+            low: -1.0,
+            high: 2.0,
+        };
+        assert!((u.std_dev() - 3.0 / 12f64.sqrt()).abs() < 1e-15);
+        let l = Law::LogNormal {
+            mean: 0.0,
+            sigma: 0.3,
+        };
+        let want = ((0.09f64).exp() - 1.0).sqrt() * (0.045f64).exp();
+        assert!((l.std_dev() - want).abs() < 1e-15);
+        // Untruncated in effect, half-normal (σ√(1 − 2/π)), and symmetric ±1σ (0.53956σ).
+        let t = |low: f64, high: f64| Law::TruncatedNormal {
+            mean: 1.0,
+            sigma: 2.0,
+            low,
+            high,
+        };
+        assert!((t(f64::NEG_INFINITY, f64::INFINITY).std_dev() - 2.0).abs() < 1e-14);
+        let half = 2.0 * (1.0 - 2.0 / std::f64::consts::PI).sqrt();
+        assert!((t(1.0, f64::INFINITY).std_dev() - half).abs() < 1e-12);
+        assert!((t(-1.0, 3.0).std_dev() / 2.0 - 0.539_560_094).abs() < 1e-8);
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        for law in [t(2.0, 9.0), t(-4.0, 1.5), l, u] {
+            let k = 40_000;
+            let x: Vec<f64> = (0..k).map(|_| law.sample(&mut rng)).collect();
+            let mean = x.iter().sum::<f64>() / k as f64;
+            let var = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (k - 1) as f64;
+            let rel = var.sqrt() / law.std_dev() - 1.0;
+            assert!(
+                rel.abs() < 0.02,
+                "{law:?}: {} vs {}",
+                var.sqrt(),
+                law.std_dev()
             );
         }
     }

@@ -54,9 +54,17 @@ fn number(v: Option<&toml::Value>) -> Option<f64> {
 
 /// Expands one run: grid values, then the Monte-Carlo draws, then the scene spec.
 pub fn expand(c: &Campaign, run_id: u64) -> RunParams {
+    expand_on(c, run_id, c.grid_tree(run_id / c.samples()))
+}
+
+/// Expands run `run_id` on `tree` in place of its grid point's tree: the run's Monte-Carlo
+/// draws (its own stream, the same values as [`expand`]) applied to `tree`, then the scene spec.
+/// A study that first moves a searched parameter of the grid point's tree (`target`'s success
+/// ladder sets the periapse, then the periapse offset draw is added to it) gets the campaign's
+/// samples about its own value; with `tree = c.grid_tree(grid_index)` this is [`expand`].
+pub fn expand_on(c: &Campaign, run_id: u64, mut tree: toml::Value) -> RunParams {
     let grid_index = run_id / c.samples();
     let sample = run_id % c.samples();
-    let mut tree = c.grid_tree(grid_index);
     let mut problem: Option<SpecError> = None;
     if !c.dispersions().is_empty() {
         let mut rng = rng_for(c.seed(), run_id);

@@ -237,13 +237,16 @@ pub enum MonteCarloRule {
         /// The error naming the key that requires it.
         missing: SpecError,
     },
+    /// Optional, and the searched path may be dispersed by `apply = "offset"` (the study adds
+    /// each sample's draw to the value it sets: `target`'s periapse delivery error).
+    OffsetOfSearched,
 }
 
 /// Splits a study spec into its outer grid and its `[TABLE]` of search parameters: the table
 /// (missing: an error with `table_hint`, the keys it needs) deserialised and checked by
-/// `validate`, a `[monte_carlo]` section refused or required as `monte_carlo(&params)` says,
-/// the rest validated as a campaign, and the `searched` scene path neither an axis, nor in
-/// `[set]`, nor dispersed. Errors in that order, each naming its key.
+/// `validate`, a `[monte_carlo]` section refused, required or optional as `monte_carlo(&params)`
+/// says, the rest validated as a campaign, and the `searched` scene path neither an axis, nor in
+/// `[set]`, nor dispersed (but by an offset, with [`MonteCarloRule::OffsetOfSearched`]). Errors in that order, each naming its key.
 pub fn split_spec<P: DeserializeOwned>(
     text: &str,
     path: Option<&Path>,
@@ -260,7 +263,8 @@ pub fn split_spec<P: DeserializeOwned>(
         .ok_or_else(|| SpecError::new(table, "(missing)", table_hint))?;
     let params: P = deserialize_at(table, &raw)?;
     validate(&params)?;
-    match (monte_carlo(&params), root.get("monte_carlo")) {
+    let rule = monte_carlo(&params);
+    match (&rule, root.get("monte_carlo")) {
         (MonteCarloRule::Refused { hint }, Some(v)) => {
             return Err(SpecError::new(
                 "monte_carlo",
@@ -268,20 +272,32 @@ pub fn split_spec<P: DeserializeOwned>(
                 format!("no [monte_carlo] section: a [{table}] spec has an outer grid only{hint}"),
             ));
         }
-        (MonteCarloRule::Required { missing }, None) => return Err(missing),
+        (MonteCarloRule::Required { missing }, None) => return Err(missing.clone()),
         _ => {}
     }
     let campaign = Campaign::from_value(root, text, path)?;
-    if let Some(i) = campaign
-        .dispersions()
-        .iter()
-        .position(|d| d.path == searched)
+    let offsets = matches!(rule, MonteCarloRule::OffsetOfSearched);
+    if let Some((i, d)) =
+        campaign.dispersions().iter().enumerate().find(|(_, d)| {
+            d.path == searched && !(offsets && d.apply == super::spec::Apply::Offset)
+        })
     {
-        return Err(SpecError::new(
-            format!("monte_carlo.dispersions[{i}].path"),
-            format!("{searched:?}"),
-            format!("any scene path but {searched} (the searched variable)"),
-        ));
+        return Err(if offsets {
+            SpecError::new(
+                format!("monte_carlo.dispersions[{i}].apply"),
+                format!("{:?}", d.apply.as_str()),
+                format!(
+                    "\"offset\" for {searched} (the searched variable: a draw is added to \
+                     each value the study sets)"
+                ),
+            )
+        } else {
+            SpecError::new(
+                format!("monte_carlo.dispersions[{i}].path"),
+                format!("{searched:?}"),
+                format!("any scene path but {searched} (the searched variable)"),
+            )
+        });
     }
     if let Some(i) = campaign.axes().iter().position(|a| a.path == searched) {
         return Err(SpecError::new(
