@@ -3,8 +3,9 @@
 //! range of periapse altitudes over which the apoapse lands within a band around the target
 //! while the tether survives.
 //!
-//! The spec is a campaign spec (base scene, `[set]`, `[[axes]]` — the outer grid; no
-//! `[monte_carlo]`, no axis or override of `orbit.periapse_altitude_m`) plus a `[target]` table:
+//! The spec is a campaign spec (base scene, `[set]`, `[[axes]]` — the outer grid; no axis or
+//! override of `orbit.periapse_altitude_m`, which a `[monte_carlo]` section may disperse only by
+//! an offset) plus a `[target]` table:
 //!
 //! ```toml
 //! [target]
@@ -47,22 +48,54 @@
 //! row reports the least and largest criterion stress over these runs, and where they disagree
 //! on survival the status is `undecided` (the corridor, if one was found, rests on one sample).
 //!
+//! **Probability of success** (a spec with `[monte_carlo]`, which then needs the keys below):
+//!
+//! ```toml
+//! success_periapses = 9         # N candidates, 2 to MAX_SUCCESS_PERIAPSES
+//! success_span_m = 4e3          # the ladder spans h* ± half this (< 2 × periapse_min_m)
+//! success_confidence = 0.95     # of the two-sided Clopper–Pearson interval (default 0.95)
+//! ```
+//!
+//! The search above runs on the undispersed grid point, as without `[monte_carlo]`. Then, about
+//! its found periapse `h*`, candidate `i` of the ladder is `h* + W·(i/(N − 1) − 1/2)`, and each
+//! runs the grid point's K samples ([`evaluate_sample`]): run id `g·K + k`, drawn from the
+//! campaign seed on stream = run id as a campaign draws it, applied to the grid point's tree
+//! with the periapse set to the candidate (the periapse offset draw is the delivery error about
+//! it). Every candidate sees the same draws (common random numbers): the count changes between
+//! candidates through the periapse only. A sample succeeds when it is in the corridor (ok, the
+//! end apoapse within the band, [`judge`] passes it by its own, possibly dispersed, strength).
+//! Per candidate: successes `x` of `K`, `p̂ = x/K` and its two-sided Clopper–Pearson interval
+//! ([`clopper_pearson_interval`]); the row adds the candidate with the most successes (the middle
+//! one of a tie), the periapse dispersion's σ and `corridor_width / (2σ)`, and
+//! `DIR/target_success.parquet` holds every candidate. No ladder without a found periapse. Cost:
+//! N × K runs per grid point beyond the search, at most [`MAX_RUNS`] in all.
+//!
 //! **Execution.** Like [`crate::sizing`]: grid points in parallel on the campaigns'
 //! [`WorkerPool`], each search sequential in one [`Workspace`], rows sorted by grid index (output
 //! identical for any thread count); `DIR/target.parquet` (units in the field metadata, spec hash
-//! and version in the key-value metadata) and `DIR/target.json`.
+//! and version in the key-value metadata) and `DIR/target.json`. The success ladders run after
+//! the searches, grid point after grid point, each ladder's N × K runs in parallel and counted in
+//! (candidate, sample) order: the tables are identical for any thread count too.
 
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::Mutex;
+use std::sync::atomic::AtomicBool;
+
 use crate::campaign::Campaign;
+use crate::campaign::expand;
 use crate::campaign::outer;
+use crate::campaign::pool::{WorkerPool, panic_message};
+use crate::campaign::spec::MAX_RUNS;
 use crate::error::{Error, SpecError, check};
 use crate::run::{Status, run_scene};
 use crate::scene::spec::MAX_SENSITIVITY_REPLICAS;
 use crate::scene::{Scene, SceneSpec, paths};
 use crate::sizing::{Criterion, judge};
+use crate::stats::clopper_pearson_interval;
 use crate::stepper::Workspace;
 use crate::table::{ColumnSpec, DType, Table, Value};
 
@@ -99,7 +132,24 @@ pub struct TargetParams {
     /// `run.sensitivity_offset_m`), for the spread of its criterion stress (default 4; 0: none).
     #[serde(default = "default_stress_replicas")]
     pub stress_replicas: u32,
+    /// With `[monte_carlo]`: candidate periapses of the success ladder, 2 to
+    /// [`MAX_SUCCESS_PERIAPSES`] ([`Success`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub success_periapses: Option<u32>,
+    /// With `[monte_carlo]`: the ladder spans the found periapse ± half this [m].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub success_span_m: Option<f64>,
+    /// With `[monte_carlo]`: confidence of the two-sided Clopper–Pearson interval of the
+    /// probability of success, in (0, 1) (default [`DEFAULT_SUCCESS_CONFIDENCE`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub success_confidence: Option<f64>,
 }
+
+/// Most candidates of a success ladder (`target.success_periapses`).
+pub const MAX_SUCCESS_PERIAPSES: u32 = 201;
+
+/// The default `target.success_confidence`.
+pub const DEFAULT_SUCCESS_CONFIDENCE: f64 = 0.95;
 
 fn one() -> f64 {
     1.0
@@ -146,7 +196,108 @@ impl TargetParams {
                 format!("a count from 0 to {MAX_SENSITIVITY_REPLICAS}"),
             ));
         }
+        if let Some(n) = self.success_periapses
+            && !(2..=MAX_SUCCESS_PERIAPSES).contains(&n)
+        {
+            return Err(SpecError::new(
+                "target.success_periapses",
+                n,
+                format!("an integer from 2 to {MAX_SUCCESS_PERIAPSES} (candidates of the ladder)"),
+            ));
+        }
+        if let Some(w) = self.success_span_m {
+            check::positive("target.success_span_m", w)?;
+            if w >= 2.0 * self.periapse_min_m {
+                return Err(SpecError::new(
+                    "target.success_span_m",
+                    w,
+                    format!(
+                        "a span < 2 × target.periapse_min_m = {} (the ladder about any found \
+                         periapse stays above the surface)",
+                        2.0 * self.periapse_min_m
+                    ),
+                ));
+            }
+        }
+        if let Some(c) = self.success_confidence
+            && !(c > 0.0 && c < 1.0)
+        {
+            return Err(SpecError::new(
+                "target.success_confidence",
+                c,
+                "a number strictly between 0 and 1",
+            ));
+        }
         Ok(())
+    }
+
+    /// The success study's keys against the presence of a `[monte_carlo]` section: with one,
+    /// `success_periapses` and `success_span_m` are required; without, all three are refused.
+    fn check_success_keys(&self, monte_carlo: bool) -> Result<(), SpecError> {
+        if monte_carlo {
+            if self.success_periapses.is_none() {
+                return Err(SpecError::new(
+                    "target.success_periapses",
+                    "(missing)",
+                    format!(
+                        "an integer from 2 to {MAX_SUCCESS_PERIAPSES}: with [monte_carlo] the \
+                         study counts successes over its samples at that many periapses"
+                    ),
+                ));
+            }
+            if self.success_span_m.is_none() {
+                return Err(SpecError::new(
+                    "target.success_span_m",
+                    "(missing)",
+                    "a span > 0 [m]: with [monte_carlo] the success ladder spans the found \
+                     periapse ± half of it",
+                ));
+            }
+            return Ok(());
+        }
+        let only = "only with a [monte_carlo] section (remove it, or add the dispersions)";
+        if let Some(n) = self.success_periapses {
+            return Err(SpecError::new("target.success_periapses", n, only));
+        }
+        if let Some(w) = self.success_span_m {
+            return Err(SpecError::new("target.success_span_m", w, only));
+        }
+        if let Some(c) = self.success_confidence {
+            return Err(SpecError::new("target.success_confidence", c, only));
+        }
+        Ok(())
+    }
+}
+
+/// The probability-of-success study of a spec with `[monte_carlo]` (resolved from `[target]`
+/// and the dispersions).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Success {
+    /// Candidates of the ladder, N ≥ 2.
+    pub periapses: u32,
+    /// The ladder's span W [m]: candidate `i` is `h* + W·(i/(N − 1) − 1/2)`.
+    pub span_m: f64,
+    /// Confidence of the two-sided Clopper–Pearson interval.
+    pub confidence: f64,
+    /// Standard deviation of the periapse delivery error: [`Law::std_dev`] of the (offset)
+    /// dispersion of `orbit.periapse_altitude_m` (NaN without one) [m].
+    ///
+    /// [`Law::std_dev`]: crate::campaign::dist::Law::std_dev
+    pub periapse_sigma_m: f64,
+    /// Monte-Carlo samples per candidate, K (`monte_carlo.samples`).
+    pub samples: u64,
+}
+
+impl Success {
+    /// Offset of candidate `i` from the found periapse: `W·(i/(N − 1) − 1/2)` (exactly 0 at the
+    /// middle candidate of an odd N).
+    pub fn offset(&self, i: u32) -> f64 {
+        self.span_m * (f64::from(i) / f64::from(self.periapses - 1) - 0.5)
+    }
+
+    /// Runs of one grid point's ladder: N × K.
+    pub fn runs(&self) -> u64 {
+        u64::from(self.periapses) * self.samples
     }
 }
 
@@ -160,6 +311,8 @@ pub struct Target {
     pub params: TargetParams,
     /// The criterion in effect (the default resolved).
     pub criterion: Criterion,
+    /// The probability-of-success study (`Some` exactly when the spec has `[monte_carlo]`).
+    pub success: Option<Success>,
 }
 
 impl Target {
@@ -182,10 +335,16 @@ impl Target {
                  periapse_max_m, apoapse_band_m, periapse_tolerance_m",
             PERIAPSE_PATH,
             |p: &TargetParams| p.validate(),
-            |_| outer::MonteCarloRule::Refused {
-                hint: String::new(),
-            },
+            |_| outer::MonteCarloRule::OffsetOfSearched,
         )?;
+        // A [monte_carlo] section has at least one dispersion (campaign validation).
+        let has_mc = campaign.is_monte_carlo();
+        params.check_success_keys(has_mc)?;
+        let success = if has_mc {
+            Some(Self::success(&campaign, &params)?)
+        } else {
+            None
+        };
         let mut criterion = params.criterion;
         for (key, h) in [
             ("target.periapse_min_m", params.periapse_min_m),
@@ -222,6 +381,44 @@ impl Target {
             campaign,
             params,
             criterion: criterion.unwrap_or_default(),
+            success,
+        })
+    }
+
+    /// The resolved success study; its cost bounded: grid points × N × K at most
+    /// [`MAX_RUNS`] (the bound of a campaign's runs).
+    fn success(campaign: &Campaign, p: &TargetParams) -> Result<Success, SpecError> {
+        let periapses = p.success_periapses.unwrap_or(2);
+        let samples = campaign.samples();
+        let runs = campaign
+            .grid_points()
+            .checked_mul(u64::from(periapses))
+            .and_then(|x| x.checked_mul(samples))
+            .filter(|&x| x <= MAX_RUNS);
+        if runs.is_none() {
+            return Err(SpecError::new(
+                "target.success_periapses",
+                periapses,
+                format!(
+                    "fewer candidates: grid points ({}) × candidates × monte_carlo.samples ({}) \
+                     runs must be at most {MAX_RUNS}",
+                    campaign.grid_points(),
+                    samples
+                ),
+            ));
+        }
+        // A path is dispersed at most once (campaign validation), and only by an offset here.
+        let sigma = campaign
+            .dispersions()
+            .iter()
+            .find(|d| d.path == PERIAPSE_PATH)
+            .map_or(f64::NAN, |d| d.law.std_dev());
+        Ok(Success {
+            periapses,
+            span_m: p.success_span_m.unwrap_or(f64::NAN),
+            confidence: p.success_confidence.unwrap_or(DEFAULT_SUCCESS_CONFIDENCE),
+            periapse_sigma_m: sigma,
+            samples,
         })
     }
 
@@ -305,8 +502,112 @@ impl Target {
                 "runs the search and the replicas took",
             ),
         ]);
+        if self.success.is_some() {
+            cols.extend(success_columns());
+        }
         cols
     }
+
+    /// The columns of `DIR/target_success.parquet` (one row per grid point and candidate
+    /// periapse of its ladder): grid_index, the outer parameters, then the curve.
+    pub fn success_curve_columns(&self) -> Vec<ColumnSpec> {
+        let mut cols = vec![ColumnSpec::new(
+            "grid_index",
+            DType::U64,
+            "1",
+            "outer grid point, row-major over the axes (first axis slowest)",
+        )];
+        cols.extend(self.campaign.axis_columns());
+        let u = |name: &str, doc: &str| ColumnSpec::new(name, DType::U64, "1", doc);
+        let f = |name: &str, unit: &str, doc: &str| ColumnSpec::new(name, DType::F64, unit, doc);
+        cols.extend([
+            u("candidate", "index i of the candidate in the ladder, 0 .. N-1"),
+            f(
+                "periapse_m",
+                "m",
+                "nominal initial periapse altitude of the candidate, h* + periapse_offset_m; each sample adds its periapse offset draw",
+            ),
+            f(
+                "periapse_offset_m",
+                "m",
+                "success_span_m (i/(N-1) - 1/2): the candidate's offset from the found periapse h*",
+            ),
+            u(
+                "successes",
+                "samples that end ok with the apoapse within the band and the tether surviving (the corridor's rule)",
+            ),
+            u("samples", "Monte-Carlo samples run at the candidate (monte_carlo.samples)"),
+            f("success_probability", "1", "successes / samples"),
+            f(
+                "success_probability_lower",
+                "1",
+                "two-sided Clopper-Pearson interval at target.success_confidence: lower end",
+            ),
+            f("success_probability_upper", "1", "upper end of that interval"),
+            u(
+                "not_ok",
+                "samples whose run did not end ok (any failure status, an invalid dispersed scene, a panic)",
+            ),
+            u("outside_band", "ok samples with the end apoapse outside target ± apoapse_band_m"),
+            u(
+                "not_surviving",
+                "ok samples in the band that fail the survival test (stress at or above the limit, no pass, an incomplete window)",
+            ),
+        ]);
+        cols
+    }
+}
+
+/// The columns a spec with `[monte_carlo]` adds to `target.parquet`, after `runs`. A value that
+/// does not apply is NaN in the row and null in the table.
+fn success_columns() -> Vec<ColumnSpec> {
+    let u = |name: &str, doc: &str| ColumnSpec::new(name, DType::U64, "1", doc);
+    let f = |name: &str, unit: &str, doc: &str| ColumnSpec::new(name, DType::F64, unit, doc);
+    vec![
+        f(
+            "success_periapse_m",
+            "m",
+            "candidate periapse of the ladder with the most successes (the middle one of a tie); null without a ladder (no periapse found)",
+        ),
+        f(
+            "success_offset_m",
+            "m",
+            "success_periapse_m - periapse_for_target_m",
+        ),
+        u(
+            "successes",
+            "successful samples at success_periapse_m (0 without a ladder)",
+        ),
+        u(
+            "success_samples",
+            "samples run per candidate (0 without a ladder)",
+        ),
+        f("success_probability", "1", "successes / success_samples"),
+        f(
+            "success_probability_lower",
+            "1",
+            "two-sided Clopper-Pearson interval at target.success_confidence: lower end",
+        ),
+        f(
+            "success_probability_upper",
+            "1",
+            "upper end of that interval",
+        ),
+        f(
+            "periapse_sigma_m",
+            "m",
+            "standard deviation of the periapse delivery error (the offset dispersions of orbit.periapse_altitude_m; null without one)",
+        ),
+        f(
+            "corridor_width_over_2sigma",
+            "1",
+            "corridor_width_m / (2 periapse_sigma_m): the corridor's half-width in sigmas (null without a corridor or a periapse dispersion)",
+        ),
+        u(
+            "success_runs",
+            "runs of the success ladder: candidates x samples (0 without a ladder)",
+        ),
+    ]
 }
 
 /// Where a run's end apoapse lies relative to the target.
@@ -374,6 +675,29 @@ impl Evaluation {
 /// Builds and runs grid point `g` at initial periapse altitude `h`.
 pub fn evaluate(t: &Target, g: u64, h: f64, ws: &mut Workspace) -> Evaluation {
     let mut tree = t.campaign.grid_tree(g);
+    let spec = paths::set(&mut tree, PERIAPSE_PATH, toml::Value::Float(h))
+        .and_then(|_| SceneSpec::from_toml_value(tree));
+    evaluate_spec(t, spec, h, ws)
+}
+
+/// Builds and runs Monte-Carlo sample `k` of grid point `g` at nominal periapse `h`: the grid
+/// point's tree with the periapse set to `h`, then the sample's draws (run id `g·K + k`, the
+/// campaign's stream, [`expand::expand_on`]; a periapse offset draw lands on `h`).
+pub fn evaluate_sample(t: &Target, g: u64, k: u64, h: f64, ws: &mut Workspace) -> Evaluation {
+    let mut tree = t.campaign.grid_tree(g);
+    let spec = paths::set(&mut tree, PERIAPSE_PATH, toml::Value::Float(h))
+        .and_then(|_| expand::expand_on(&t.campaign, g * t.campaign.samples() + k, tree).spec);
+    evaluate_spec(t, spec, h, ws)
+}
+
+/// Builds and runs a scene spec (nominal periapse `h`), judged by the study's criterion against
+/// its own strength / safety factor.
+fn evaluate_spec(
+    t: &Target,
+    spec: Result<SceneSpec, SpecError>,
+    h: f64,
+    ws: &mut Workspace,
+) -> Evaluation {
     let mut e = Evaluation {
         periapse_m: h,
         status: None,
@@ -384,9 +708,7 @@ pub fn evaluate(t: &Target, g: u64, h: f64, ws: &mut Workspace) -> Evaluation {
         mass_benefit_kg: f64::NAN,
         problem: String::new(),
     };
-    let scene = paths::set(&mut tree, PERIAPSE_PATH, toml::Value::Float(h))
-        .and_then(|_| SceneSpec::from_toml_value(tree))
-        .and_then(|spec| Scene::build(&spec));
+    let scene = spec.and_then(|spec| Scene::build(&spec));
     let mut scene = match scene {
         Ok(sc) => sc,
         Err(err) => {
@@ -445,6 +767,260 @@ pub struct TargetRow {
     pub status_detail: String,
     /// Runs taken.
     pub runs: u64,
+    /// The probability-of-success cells (`Some` for every row of a spec with `[monte_carlo]`).
+    pub success: Option<SuccessCells>,
+    /// The grid point's success curve, one point per candidate (empty without a ladder).
+    pub curve: Vec<SuccessPoint>,
+}
+
+/// One candidate periapse of a grid point's success ladder: its K samples counted.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SuccessPoint {
+    /// Index `i` in the ladder.
+    pub candidate: u32,
+    /// Nominal periapse `h* + periapse_offset_m` [m].
+    pub periapse_m: f64,
+    /// [`Success::offset`] of the candidate [m].
+    pub periapse_offset_m: f64,
+    /// Samples in the corridor ([`SampleOutcome::Success`]).
+    pub successes: u64,
+    /// Samples run.
+    pub samples: u64,
+    /// Samples whose run did not end ok (or could not be built, or panicked).
+    pub not_ok: u64,
+    /// Ok samples with the end apoapse outside the band.
+    pub outside_band: u64,
+    /// Ok samples in the band that do not survive.
+    pub not_surviving: u64,
+    /// Two-sided Clopper–Pearson interval of `successes / samples` at the study's confidence.
+    pub interval: (f64, f64),
+}
+
+impl SuccessPoint {
+    /// `successes / samples` (NaN without samples).
+    pub fn probability(&self) -> f64 {
+        if self.samples == 0 {
+            f64::NAN
+        } else {
+            self.successes as f64 / self.samples as f64
+        }
+    }
+}
+
+/// The success cells of one `target.parquet` row ([`success_columns`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SuccessCells {
+    /// The candidate with the most successes ([`best_candidate`]); `None` without a ladder.
+    pub best: Option<SuccessPoint>,
+    /// [`Success::periapse_sigma_m`] [m].
+    pub periapse_sigma_m: f64,
+    /// `corridor_width_m / (2 periapse_sigma_m)` (NaN without a corridor or a positive σ).
+    pub corridor_width_over_2sigma: f64,
+    /// Runs of the ladder (N × K, 0 without one).
+    pub runs: u64,
+}
+
+/// How one Monte-Carlo sample at a candidate periapse fared, in the order tested.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SampleOutcome {
+    /// Ok, apoapse within `target ± apoapse_band_m`, survives: [`Evaluation::in_corridor`].
+    Success,
+    /// The run did not end ok, its scene could not be built, or it panicked.
+    NotOk,
+    /// Ok, but the end apoapse is outside the band.
+    OutsideBand,
+    /// Ok and in the band, but [`judge`] fails it.
+    NotSurviving,
+}
+
+/// The outcome of evaluated sample `e` against `p`'s target and band; `Success` exactly when
+/// `e.in_corridor(target, band)`.
+pub fn classify(e: &Evaluation, p: &TargetParams) -> SampleOutcome {
+    if e.status != Some(Status::Ok) {
+        SampleOutcome::NotOk
+    } else if (e.apoapse_end_m - p.apoapse_altitude_m).abs() <= p.apoapse_band_m {
+        if e.survives {
+            SampleOutcome::Success
+        } else {
+            SampleOutcome::NotSurviving
+        }
+    } else {
+        // Also a NaN apoapse.
+        SampleOutcome::OutsideBand
+    }
+}
+
+/// The curve's candidate with the most successes; of several tied, the middle one in ladder
+/// order (the lower middle of an even number), so a plateau reports its centre. `None` for an
+/// empty curve.
+pub fn best_candidate(curve: &[SuccessPoint]) -> Option<&SuccessPoint> {
+    let most = curve.iter().map(|c| c.successes).max()?;
+    let tied: Vec<&SuccessPoint> = curve.iter().filter(|c| c.successes == most).collect();
+    Some(tied[(tied.len() - 1) / 2])
+}
+
+/// Grid point `g`'s success curve about the found periapse `h_star`: every candidate of the
+/// ladder runs the grid point's K samples ([`evaluate_sample`]; the same draws at every
+/// candidate: common random numbers), N × K runs in parallel on `pool` (a panicking run is
+/// `NotOk`), counted after sorting by (candidate, sample): the same for any thread count.
+pub fn success_curve(
+    t: &Target,
+    s: &Success,
+    g: u64,
+    h_star: f64,
+    pool: &WorkerPool,
+) -> Vec<SuccessPoint> {
+    let k = s.samples;
+    let ids: Vec<u64> = (0..s.runs()).collect();
+    let results = Mutex::new(Vec::with_capacity(ids.len()));
+    pool.run(
+        &ids,
+        &AtomicBool::new(false),
+        |j, ws| {
+            let h = h_star + s.offset((j / k) as u32);
+            (j, classify(&evaluate_sample(t, g, j % k, h, ws), &t.params))
+        },
+        |j, _| (j, SampleOutcome::NotOk),
+        |r| {
+            results.lock().unwrap_or_else(|e| e.into_inner()).push(r);
+            true
+        },
+    );
+    let mut results = results.into_inner().unwrap_or_else(|e| e.into_inner());
+    results.sort_by_key(|r| r.0);
+    (0..s.periapses)
+        .map(|i| {
+            let mine: Vec<SampleOutcome> = results
+                .iter()
+                .filter(|r| r.0 / k == u64::from(i))
+                .map(|r| r.1)
+                .collect();
+            let count = |o: SampleOutcome| mine.iter().filter(|&&x| x == o).count() as u64;
+            let successes = count(SampleOutcome::Success);
+            let samples = mine.len() as u64;
+            SuccessPoint {
+                candidate: i,
+                periapse_m: h_star + s.offset(i),
+                periapse_offset_m: s.offset(i),
+                successes,
+                samples,
+                not_ok: count(SampleOutcome::NotOk),
+                outside_band: count(SampleOutcome::OutsideBand),
+                not_surviving: count(SampleOutcome::NotSurviving),
+                interval: clopper_pearson_interval(successes, samples, s.confidence),
+            }
+        })
+        .collect()
+}
+
+/// Fills `row`'s success cells and curve: the ladder about its found periapse
+/// ([`success_curve`]), or none (and a note) when no periapse was found.
+fn success_point(t: &Target, s: &Success, row: &mut TargetRow, pool: &WorkerPool) {
+    let sigma = s.periapse_sigma_m;
+    let mut cells = SuccessCells {
+        best: None,
+        periapse_sigma_m: sigma,
+        corridor_width_over_2sigma: if sigma > 0.0 {
+            row.corridor_width_m / (2.0 * sigma)
+        } else {
+            f64::NAN
+        },
+        runs: 0,
+    };
+    let h = row.periapse_for_target_m;
+    let note = if h.is_finite() {
+        row.curve = success_curve(t, s, row.grid_index, h, pool);
+        cells.runs = s.runs();
+        cells.best = best_candidate(&row.curve).cloned();
+        match &cells.best {
+            Some(b) if b.successes == 0 => {
+                Some("success ladder: no sample succeeded at any candidate".to_string())
+            }
+            Some(b) if b.candidate == 0 || b.candidate + 1 == s.periapses => Some(format!(
+                "success ladder: the most successful candidate ({}) is an end of the ladder \
+                 (target.success_span_m may be too narrow)",
+                km(b.periapse_m)
+            )),
+            _ => None,
+        }
+    } else {
+        Some("no success ladder: no periapse found for the target".to_string())
+    };
+    if let Some(n) = note {
+        append_detail(row, &n);
+    }
+    row.success = Some(cells);
+}
+
+fn append_detail(row: &mut TargetRow, note: &str) {
+    if row.status_detail.is_empty() {
+        row.status_detail = note.to_string();
+    } else {
+        row.status_detail = format!("{}; {note}", row.status_detail);
+    }
+}
+
+/// The success phase of [`run_target`]: the grid points one after another, each ladder's runs
+/// in parallel on one pool of `threads` workers; a panic outside the sample runs leaves the
+/// row without a curve and says so.
+fn run_success(
+    t: &Target,
+    s: &Success,
+    rows: &mut [TargetRow],
+    threads: usize,
+    quiet: bool,
+) -> Result<(), Error> {
+    let pool = WorkerPool::new(threads, "aerotether-target")?;
+    let n = rows.len();
+    for (done, row) in rows.iter_mut().enumerate() {
+        let mut work = row.clone();
+        match catch_unwind(AssertUnwindSafe(|| {
+            success_point(t, s, &mut work, &pool);
+            work
+        })) {
+            Ok(filled) => *row = filled,
+            Err(payload) => {
+                let why = format!(
+                    "success ladder panicked: {}",
+                    panic_message(payload.as_ref())
+                );
+                append_detail(row, &why);
+                row.success = Some(SuccessCells {
+                    best: None,
+                    periapse_sigma_m: s.periapse_sigma_m,
+                    corridor_width_over_2sigma: f64::NAN,
+                    runs: 0,
+                });
+            }
+        }
+        if !quiet {
+            eprintln!(
+                "[{}/{n}] grid point {} success: {}",
+                done + 1,
+                row.grid_index,
+                success_text(row).unwrap_or_else(|| "none".into())
+            );
+        }
+    }
+    Ok(())
+}
+
+/// `P 0.733 [0.541, 0.877] at 182.1000 km (22/30)` of a row's best candidate, `None` for a
+/// row without success cells; "no ladder" without a curve.
+fn success_text(r: &TargetRow) -> Option<String> {
+    let c = r.success.as_ref()?;
+    Some(match &c.best {
+        Some(b) => format!(
+            "P {:.3} [{:.3}, {:.3}] at {} ({}/{})",
+            b.probability(),
+            b.interval.0,
+            b.interval.1,
+            km(b.periapse_m),
+            b.successes,
+            b.samples
+        ),
+        None => "no ladder".into(),
+    })
 }
 
 impl TargetRow {
@@ -470,6 +1046,8 @@ impl TargetRow {
             status: status.into(),
             status_detail: detail,
             runs: 0,
+            success: None,
+            curve: Vec::new(),
         }
     }
 
@@ -492,7 +1070,49 @@ impl TargetRow {
             Value::Str(self.status_detail.clone()),
             Value::U64(self.runs),
         ]);
+        if let Some(c) = &self.success {
+            let b = c.best.as_ref();
+            let f = |x: Option<f64>| Value::F64(x.unwrap_or(f64::NAN));
+            v.extend([
+                f(b.map(|b| b.periapse_m)),
+                f(b.map(|b| b.periapse_m - self.periapse_for_target_m)),
+                Value::U64(b.map_or(0, |b| b.successes)),
+                Value::U64(b.map_or(0, |b| b.samples)),
+                f(b.map(SuccessPoint::probability)),
+                f(b.map(|b| b.interval.0)),
+                f(b.map(|b| b.interval.1)),
+                Value::F64(c.periapse_sigma_m),
+                Value::F64(c.corridor_width_over_2sigma),
+                Value::U64(c.runs),
+            ]);
+        }
         v
+    }
+
+    /// The rows of `DIR/target_success.parquet` of this grid point, one per candidate, in
+    /// [`Target::success_curve_columns`] order.
+    pub fn curve_values(&self) -> Vec<Vec<Value>> {
+        self.curve
+            .iter()
+            .map(|c| {
+                let mut v = vec![Value::U64(self.grid_index)];
+                v.extend(self.cells.iter().cloned());
+                v.extend([
+                    Value::U64(u64::from(c.candidate)),
+                    Value::F64(c.periapse_m),
+                    Value::F64(c.periapse_offset_m),
+                    Value::U64(c.successes),
+                    Value::U64(c.samples),
+                    Value::F64(c.probability()),
+                    Value::F64(c.interval.0),
+                    Value::F64(c.interval.1),
+                    Value::U64(c.not_ok),
+                    Value::U64(c.outside_band),
+                    Value::U64(c.not_surviving),
+                ]);
+                v
+            })
+            .collect()
     }
 }
 
@@ -528,7 +1148,7 @@ fn summary_line(params: &str, r: &TargetRow) -> String {
             format!("{:.3} GPa", x / 1e9)
         }
     });
-    format!(
+    let line = format!(
         "  {:<40} {:<22} periapse {:>12} apoapse {:>14} corridor {} stress {} benefit {} runs {}",
         params,
         r.status,
@@ -538,7 +1158,11 @@ fn summary_line(params: &str, r: &TargetRow) -> String {
         stress,
         or_none(r.mass_benefit_at_target_kg, |b| format!("{b:.1} kg")),
         r.runs
-    )
+    );
+    match success_text(r) {
+        Some(text) => format!("{line} success {text}"),
+        None => line,
+    }
 }
 
 /// What the search of one grid point found (the row's results without its grid cells).
@@ -838,15 +1462,21 @@ pub fn target_point(t: &Target, g: u64, ws: &mut Workspace) -> TargetRow {
 
 /// Every outer grid point's [`target_point`] on `threads` workers ([`outer::run_points`]): rows
 /// sorted by grid index, identical for any thread count; a panicking search becomes a `panic` row.
+/// With `[monte_carlo]` every row then gets its success cells and curve (grid points in order,
+/// each ladder's N × K runs in parallel).
 pub fn run_target(t: &Target, threads: usize, quiet: bool) -> Result<Vec<TargetRow>, Error> {
-    outer::run_points(
+    let mut rows = outer::run_points(
         &t.campaign,
         threads,
         "aerotether-target",
         quiet,
         |g, ws| target_point(t, g, ws),
         |g, message| TargetRow::empty(t, g, "panic", format!("search panicked: {message}")),
-    )
+    )?;
+    if let Some(s) = &t.success {
+        run_success(t, s, &mut rows, threads, quiet)?;
+    }
+    Ok(rows)
 }
 
 impl outer::OuterRow for TargetRow {
@@ -865,7 +1495,9 @@ impl outer::OuterRow for TargetRow {
 }
 
 /// Writes `DIR/target.parquet` and `DIR/target.json` (the search parameters as written under
-/// `target`, the criterion in effect under `criterion`).
+/// `target`, the criterion in effect under `criterion`); with `[monte_carlo]` also the resolved
+/// study under `success` and every grid point's curve in `DIR/target_success.parquet` (units in
+/// the field metadata; version, spec hash, criterion and confidence in the key-value metadata).
 pub fn write_outputs(t: &Target, rows: &[TargetRow], dir: &Path) -> Result<(), Error> {
     let mut table = Table::new(t.columns());
     for r in rows {
@@ -875,6 +1507,9 @@ pub fn write_outputs(t: &Target, rows: &[TargetRow], dir: &Path) -> Result<(), E
     let mut fields = serde_json::Map::new();
     fields.insert("target".into(), json(serde_json::to_value(t.params))?);
     fields.insert("criterion".into(), json(serde_json::to_value(t.criterion))?);
+    if let Some(s) = &t.success {
+        fields.insert("success".into(), json(serde_json::to_value(s))?);
+    }
     outer::write_outputs(
         dir,
         "target",
@@ -882,7 +1517,25 @@ pub fn write_outputs(t: &Target, rows: &[TargetRow], dir: &Path) -> Result<(), E
         &table,
         &[("criterion", t.criterion.as_str().into())],
         fields,
-    )
+    )?;
+    let Some(s) = &t.success else {
+        return Ok(());
+    };
+    let mut curve = Table::new(t.success_curve_columns());
+    for r in rows {
+        for v in r.curve_values() {
+            curve.push_row(v);
+        }
+    }
+    let kv = [
+        ("aerotether_version", crate::sizing::VERSION.to_string()),
+        ("spec_hash", t.campaign.spec_hash().to_string()),
+        ("criterion", t.criterion.as_str().to_string()),
+        ("confidence", s.confidence.to_string()),
+    ]
+    .map(|(k, v)| (k.to_string(), v));
+    let pq = dir.join("target_success.parquet");
+    crate::table::write_parquet(&pq, &curve, &kv).map_err(|e| Error::io("write", &pq, e))
 }
 
 /// Arguments of `aerotether target`.
@@ -1016,6 +1669,9 @@ mod tests {
             criterion: None,
             periapse_tolerance_m: periapse_tolerance,
             stress_replicas: 4,
+            success_periapses: None,
+            success_span_m: None,
+            success_confidence: None,
         }
     }
 
@@ -1152,6 +1808,176 @@ mod tests {
         let o = search(&params(3000e3, 500e3, 10.0), &mut weak);
         assert_eq!(o.status, "no_survivable_corridor");
         assert!(o.at_target.is_some() && o.corridor.is_none());
+    }
+
+    /// A sample succeeds exactly when its run is in the corridor; the other outcomes are
+    /// tested in the order not ok, outside the band, not surviving.
+    #[test]
+    fn classify_is_the_corridor_rule() {
+        let p = params(3000e3, 100e3, 10.0);
+        let cases = [
+            (ev(190e3, Status::Ok, 3050e3, true), SampleOutcome::Success),
+            (ev(190e3, Status::Ok, 3100e3, true), SampleOutcome::Success),
+            (
+                ev(190e3, Status::Ok, 3100.001e3, true),
+                SampleOutcome::OutsideBand,
+            ),
+            (
+                ev(190e3, Status::Ok, f64::NAN, true),
+                SampleOutcome::OutsideBand,
+            ),
+            (
+                ev(190e3, Status::Ok, f64::INFINITY, true),
+                SampleOutcome::OutsideBand,
+            ),
+            (
+                ev(190e3, Status::Ok, 2950e3, false),
+                SampleOutcome::NotSurviving,
+            ),
+            (
+                ev(190e3, Status::Ok, 5000e3, false),
+                SampleOutcome::OutsideBand,
+            ),
+            (
+                ev(190e3, Status::SurfaceImpact, 3000e3, true),
+                SampleOutcome::NotOk,
+            ),
+            (
+                ev(190e3, Status::Diverged, 3000e3, false),
+                SampleOutcome::NotOk,
+            ),
+        ];
+        for (e, want) in &cases {
+            assert_eq!(classify(e, &p), *want, "{e:?}");
+            assert_eq!(
+                *want == SampleOutcome::Success,
+                e.in_corridor(p.apoapse_altitude_m, p.apoapse_band_m)
+            );
+        }
+        let mut invalid = ev(190e3, Status::Ok, 3000e3, true);
+        invalid.status = None;
+        assert_eq!(classify(&invalid, &p), SampleOutcome::NotOk);
+    }
+
+    fn point(i: u32, successes: u64) -> SuccessPoint {
+        SuccessPoint {
+            candidate: i,
+            periapse_m: 190e3 + f64::from(i),
+            periapse_offset_m: f64::from(i),
+            successes,
+            samples: 10,
+            not_ok: 10 - successes,
+            outside_band: 0,
+            not_surviving: 0,
+            interval: clopper_pearson_interval(successes, 10, 0.95),
+        }
+    }
+
+    /// The most successes wins; a tie reports its middle candidate (the lower of two middles).
+    #[test]
+    fn best_candidate_takes_the_middle_of_a_tie() {
+        let best = |counts: &[u64]| {
+            let curve: Vec<SuccessPoint> = counts
+                .iter()
+                .enumerate()
+                .map(|(i, &x)| point(i as u32, x))
+                .collect();
+            best_candidate(&curve).map(|b| b.candidate)
+        };
+        assert_eq!(best(&[1, 4, 7, 5, 2]), Some(2));
+        assert_eq!(best(&[9, 10, 10, 10, 3]), Some(2));
+        assert_eq!(best(&[10, 3, 10, 10]), Some(2));
+        assert_eq!(best(&[5, 8, 8, 2]), Some(1));
+        assert_eq!(best(&[0, 0, 0, 0, 0]), Some(2));
+        assert_eq!(best(&[]), None);
+        assert_eq!(point(0, 3).probability(), 0.3);
+    }
+
+    /// The ladder: `h* + W(i/(N − 1) − 1/2)`, both ends at ±W/2, the middle of an odd N at 0.
+    #[test]
+    fn ladder_offsets_and_cost() {
+        let s = Success {
+            periapses: 5,
+            span_m: 4000.0,
+            confidence: 0.95,
+            periapse_sigma_m: 1000.0,
+            samples: 30,
+        };
+        let o: Vec<f64> = (0..5).map(|i| s.offset(i)).collect();
+        assert_eq!(o, [-2000.0, -1000.0, 0.0, 1000.0, 2000.0]);
+        assert_eq!(s.runs(), 150);
+        let even = Success { periapses: 4, ..s };
+        assert_eq!(even.offset(0), -2000.0);
+        assert_eq!(even.offset(3), 2000.0);
+        assert!((even.offset(1) + 2000.0 / 3.0).abs() < 1e-12);
+    }
+
+    /// The success keys: ranges checked in `validate`; required with `[monte_carlo]`, refused
+    /// without it.
+    #[test]
+    fn success_keys_are_checked() {
+        let p = params(3000e3, 100e3, 10.0);
+        assert!(p.check_success_keys(false).is_ok());
+        assert_eq!(
+            p.check_success_keys(true).unwrap_err().key,
+            "target.success_periapses"
+        );
+        let q = TargetParams {
+            success_periapses: Some(11),
+            ..p
+        };
+        assert_eq!(
+            q.check_success_keys(true).unwrap_err().key,
+            "target.success_span_m"
+        );
+        assert_eq!(
+            q.check_success_keys(false).unwrap_err().key,
+            "target.success_periapses"
+        );
+        let r = TargetParams {
+            success_span_m: Some(3e3),
+            ..q
+        };
+        assert!(r.validate().is_ok() && r.check_success_keys(true).is_ok());
+        for (bad, key) in [
+            (
+                TargetParams {
+                    success_periapses: Some(1),
+                    ..r
+                },
+                "target.success_periapses",
+            ),
+            (
+                TargetParams {
+                    success_periapses: Some(MAX_SUCCESS_PERIAPSES + 1),
+                    ..r
+                },
+                "target.success_periapses",
+            ),
+            (
+                TargetParams {
+                    success_span_m: Some(-1.0),
+                    ..r
+                },
+                "target.success_span_m",
+            ),
+            (
+                TargetParams {
+                    success_span_m: Some(340e3),
+                    ..r
+                },
+                "target.success_span_m",
+            ),
+            (
+                TargetParams {
+                    success_confidence: Some(0.0),
+                    ..r
+                },
+                "target.success_confidence",
+            ),
+        ] {
+            assert_eq!(bad.validate().unwrap_err().key, key);
+        }
     }
 
     #[test]

@@ -396,6 +396,13 @@ fn bad_target_input_exits_2_naming_the_key() {
     check(&spec(axis, &good), "axes[0].path", "o2");
     let set = spec("", &good).replace("[set]\n", "[set]\n\"orbit.periapse_altitude_m\" = 2e5\n");
     check(&set, "set.\"orbit.periapse_altitude_m\"", "o3");
+    // A [monte_carlo] section asks for the success ladder (tests/target_success.rs): it needs
+    // its dispersions, then the ladder's keys.
     let mc = format!("{}\n[monte_carlo]\nsamples = 2\n", spec("", &good));
-    check(&mc, "monte_carlo", "o4");
+    check(&mc, "monte_carlo.dispersions", "o4");
+    let mc = format!(
+        "{mc}[[monte_carlo.dispersions]]\npath = \"atmosphere.density_scale\"\n\
+         distribution = \"uniform\"\napply = \"factor\"\nlow = 0.9\nhigh = 1.1\n"
+    );
+    check(&mc, "target.success_periapses", "o5");
 }
