@@ -77,13 +77,12 @@
 //! the searches, grid point after grid point, each ladder's N × K runs in parallel and counted in
 //! (candidate, sample) order: the tables are identical for any thread count too.
 
-use std::path::Path;
-
-use serde::{Deserialize, Serialize};
-
 use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::Path;
 use std::sync::Mutex;
 use std::sync::atomic::AtomicBool;
+
+use serde::{Deserialize, Serialize};
 
 use crate::campaign::Campaign;
 use crate::campaign::expand;
