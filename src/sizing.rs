@@ -1223,7 +1223,7 @@ pub fn check_cli(spec: &Path, threads: usize) -> Result<u8, Error> {
             "size: bisection on {DIAMETER_PATH} from {} to {} m to {} m, at most",
             p.diameter_min_m, p.diameter_max_m, p.tolerance_m
         ),
-        runs_per_point(p),
+        s.campaign.samples() * runs_per_point(p),
         threads,
     )
 }

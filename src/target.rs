@@ -1527,7 +1527,7 @@ pub fn write_outputs(t: &Target, rows: &[TargetRow], dir: &Path) -> Result<(), E
         }
     }
     let kv = [
-        ("aerotether_version", crate::sizing::VERSION.to_string()),
+        ("aerotether_version", crate::VERSION.to_string()),
         ("spec_hash", t.campaign.spec_hash().to_string()),
         ("criterion", t.criterion.as_str().to_string()),
         ("confidence", s.confidence.to_string()),
@@ -1557,19 +1557,29 @@ pub fn runs_per_point(p: &TargetParams) -> u64 {
 pub fn check_cli(spec: &Path, threads: usize) -> Result<u8, Error> {
     let t = Target::from_file(spec)?;
     let p = &t.params;
+    // The search runs the undispersed grid point; the success ladder, when the spec has one,
+    // N candidates × K samples.
+    let ladder = p
+        .success_periapses
+        .map_or(0, |n| u64::from(n) * t.campaign.samples());
     outer::check_study(
         spec,
         &t.campaign,
         &format!(
             "target: bisection on {PERIAPSE_PATH} from {} to {} m for apoapse {} m, corridor \
-             ends to {} m, {} stress replicas, about",
+             ends to {} m, {} stress replicas{}, about",
             p.periapse_min_m,
             p.periapse_max_m,
             p.apoapse_altitude_m,
             p.periapse_tolerance_m,
-            p.stress_replicas
+            p.stress_replicas,
+            if ladder > 0 {
+                format!(", success ladder of {ladder} runs")
+            } else {
+                String::new()
+            }
         ),
-        runs_per_point(p),
+        runs_per_point(p) + ladder,
         threads,
     )
 }

@@ -179,9 +179,9 @@ pub fn study_of(path: &Path) -> Result<Option<&'static str>, SpecError> {
 
 /// What `aerotether check` prints of a study (`size`, `target`): its outer grid as a campaign
 /// ([`describe`](super::estimate::describe)), the search (`search`: what each grid point runs,
-/// `runs_per_point` its runs, at most or about, as `search` says), and the campaign's cost
-/// estimate scaled by the runs per point. The estimate's sample runs are the outer grid's at the
-/// base value of the searched parameter, so it is a guide, not a bound.
+/// `runs_per_point` its runs, samples included, at most or about, as `search` says), and the
+/// campaign's cost estimate scaled to those runs. The estimate's sample runs are the outer
+/// grid's at the base value of the searched parameter, so it is a guide, not a bound.
 pub fn check_study(
     spec: &Path,
     c: &Campaign,
@@ -193,16 +193,10 @@ pub fn check_study(
     for w in super::estimate::warnings(c) {
         eprintln!("warning: {w}");
     }
-    let runs = c.run_count().saturating_mul(runs_per_point);
-    println!(
-        "search       {search}: {runs_per_point} runs per grid point{}, {runs} runs in all",
-        if c.samples() > 1 {
-            format!(" and sample ({} samples)", c.samples())
-        } else {
-            String::new()
-        }
-    );
-    let e = super::estimate::estimate(c, threads).scaled(runs_per_point as f64);
+    let runs = c.grid_points().saturating_mul(runs_per_point);
+    println!("search       {search}: {runs_per_point} runs per grid point, {runs} runs in all");
+    let factor = runs as f64 / c.run_count().max(1) as f64;
+    let e = super::estimate::estimate(c, threads).scaled(factor);
     print!("{}", e.render());
     if let Some((id, why)) = &e.first_invalid {
         return Err(Error::Refused(format!(
