@@ -5,55 +5,11 @@
 mod campaign_common;
 
 use std::path::{Path, PathBuf};
-use std::process::Output;
 
 use campaign_common::*;
 
 /// A small grid campaign over the test base scene: 2 runs of 60 s.
 const GOOD: &str = "name = \"good\"\nbase = \"base.toml\"\n[set]\n\"run.duration_s\" = 60.0\n[[axes]]\npath = \"tether.length_m\"\nvalues = [1.0e5, 1.2e5]\n";
-
-/// Asserts the common acceptance form on one case's output.
-fn refused(what: &str, o: &Output, needles: &[&str], failures: &mut Vec<String>) {
-    let err = String::from_utf8_lossy(&o.stderr);
-    let mut bad = Vec::new();
-    if o.status.code() != Some(2) {
-        bad.push(format!("exit {:?}", o.status.code()));
-    }
-    for n in needles {
-        if !err.contains(n) {
-            bad.push(format!("stderr lacks {n:?}"));
-        }
-    }
-    if err.contains("panicked") || err.contains("RUST_BACKTRACE") {
-        bad.push("panic".into());
-    }
-    if !bad.is_empty() {
-        failures.push(format!("{what}: {}\n  stderr: {err}", bad.join(", ")));
-    }
-}
-
-fn finish(failures: Vec<String>) {
-    assert!(failures.is_empty(), "{}", failures.join("\n"));
-}
-
-/// Every file under `dir`, relative, sorted (to show that nothing was written).
-fn listing(dir: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        if let Ok(entries) = std::fs::read_dir(&d) {
-            for e in entries.flatten() {
-                let p = e.path();
-                if p.is_dir() {
-                    stack.push(p.clone());
-                }
-                out.push(p.strip_prefix(dir).unwrap().to_path_buf());
-            }
-        }
-    }
-    out.sort();
-    out
-}
 
 /// A finished 2-run campaign directory, copied to `name` under `tmp`; returns (spec, dir).
 fn finished_dir(tmp: &Path, name: &str) -> (PathBuf, PathBuf) {

@@ -5,51 +5,11 @@
 
 mod campaign_common;
 
-use std::path::{Path, PathBuf};
-use std::process::Output;
+use std::path::Path;
 
 use arrow_array::{Array, Float64Array, RecordBatch};
 use campaign_common::*;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
-
-/// Every file under `dir`, relative, sorted.
-fn listing(dir: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        if let Ok(entries) = std::fs::read_dir(&d) {
-            for e in entries.flatten() {
-                let p = e.path();
-                if p.is_dir() {
-                    stack.push(p.clone());
-                }
-                out.push(p.strip_prefix(dir).unwrap().to_path_buf());
-            }
-        }
-    }
-    out.sort();
-    out
-}
-
-/// Records a failure unless `o` exited 2 with every needle in stderr and no panic.
-fn refused(what: &str, o: &Output, needles: &[&str], failures: &mut Vec<String>) {
-    let err = stderr(o);
-    let mut bad = Vec::new();
-    if o.status.code() != Some(2) {
-        bad.push(format!("exit {:?}", o.status.code()));
-    }
-    for n in needles {
-        if !err.contains(n) {
-            bad.push(format!("stderr lacks {n:?}"));
-        }
-    }
-    if err.contains("panicked") {
-        bad.push("panic".into());
-    }
-    if !bad.is_empty() {
-        failures.push(format!("{what}: {}\n  stderr: {err}", bad.join(", ")));
-    }
-}
 
 /// The row of a `run` output directory (its `summary.parquet`) without `wall_time_s`.
 fn run_row(dir: &Path) -> RecordBatch {
@@ -78,10 +38,6 @@ fn times(got: Vec<f64>, want: &[f64]) {
     for (g, w) in got.iter().zip(want) {
         assert!((g - w).abs() < 1e-9, "{got:?} vs {want:?}");
     }
-}
-
-fn finish(failures: Vec<String>) {
-    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
 /// Five axes of 10⁶ values each: 10³⁰ runs. The base scene does not exist, so a refusal that
@@ -408,56 +364,55 @@ fn overrides_of_exclusive_keys_replace_the_other_and_duplicates_are_refused() {
 
     // Refused: a key given twice, both keys of a pair together, two keys of one file.
     let mut failures = Vec::new();
-    let o = run(&[
-        "run",
-        sc,
-        "--out",
-        t.join("x1").to_str().unwrap(),
-        "--set",
-        "run.duration_s=700",
-        "--set",
-        "run.duration_s=800",
-    ]);
-    refused(
-        "--set twice",
-        &o,
-        &["`--set run.duration_s`", "800", "given once"],
-        &mut failures,
-    );
-    let o = run(&[
-        "run",
-        sc,
-        "--out",
-        t.join("x2").to_str().unwrap(),
-        "--set",
-        "run.duration_s=700",
-        "--set",
-        "run.duration_orbits=2",
-    ]);
-    refused(
-        "--set both of a pair",
-        &o,
-        &["`--set run.duration_orbits`", "2", "exclusive"],
-        &mut failures,
-    );
-    let o = run(&[
-        "converge",
-        sc,
-        "--out",
-        t.join("x3").to_str().unwrap(),
-        "--segments",
-        "2,4",
-        "--set",
-        "tether.diameter_m=0.002",
-        "--set",
-        "tether.diameter_m=0.003",
-    ]);
-    refused(
-        "converge --set twice",
-        &o,
-        &["`--set tether.diameter_m`", "0.003"],
-        &mut failures,
-    );
+    let (x1, x2, x3) = (t.join("x1"), t.join("x2"), t.join("x3"));
+    for (what, args, needles) in [
+        (
+            "--set twice",
+            vec![
+                "run",
+                sc,
+                "--out",
+                x1.to_str().unwrap(),
+                "--set",
+                "run.duration_s=700",
+                "--set",
+                "run.duration_s=800",
+            ],
+            vec!["`--set run.duration_s`", "800", "given once"],
+        ),
+        (
+            "--set both of a pair",
+            vec![
+                "run",
+                sc,
+                "--out",
+                x2.to_str().unwrap(),
+                "--set",
+                "run.duration_s=700",
+                "--set",
+                "run.duration_orbits=2",
+            ],
+            vec!["`--set run.duration_orbits`", "2", "exclusive"],
+        ),
+        (
+            "converge --set twice",
+            vec![
+                "converge",
+                sc,
+                "--out",
+                x3.to_str().unwrap(),
+                "--segments",
+                "2,4",
+                "--set",
+                "tether.diameter_m=0.002",
+                "--set",
+                "tether.diameter_m=0.003",
+            ],
+            vec!["`--set tether.diameter_m`", "0.003"],
+        ),
+    ] {
+        refused(what, &run(&args), &needles, &mut failures);
+    }
     for (name, text, needles) in [
         (
             "set_twice",

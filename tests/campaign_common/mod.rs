@@ -310,3 +310,48 @@ pub fn stderr(o: &Output) -> String {
 pub fn stdout(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
+
+/// The hardening tests' acceptance form on one case's output: records a failure unless it
+/// exited 2 with every needle in stderr and no panic or backtrace.
+pub fn refused(what: &str, o: &Output, needles: &[&str], failures: &mut Vec<String>) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    let mut bad = Vec::new();
+    if o.status.code() != Some(2) {
+        bad.push(format!("exit {:?}", o.status.code()));
+    }
+    for n in needles {
+        if !err.contains(n) {
+            bad.push(format!("stderr lacks {n:?}"));
+        }
+    }
+    if err.contains("panicked") || err.contains("RUST_BACKTRACE") {
+        bad.push("panic".into());
+    }
+    if !bad.is_empty() {
+        failures.push(format!("{what}: {}\n  stderr: {err}", bad.join(", ")));
+    }
+}
+
+/// Fails with every recorded failure, if any.
+pub fn finish(failures: Vec<String>) {
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// Every file under `dir`, relative, sorted (to show that nothing was written).
+pub fn listing(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        if let Ok(entries) = std::fs::read_dir(&d) {
+            for e in entries.flatten() {
+                let p = e.path();
+                if p.is_dir() {
+                    stack.push(p.clone());
+                }
+                out.push(p.strip_prefix(dir).unwrap().to_path_buf());
+            }
+        }
+    }
+    out.sort();
+    out
+}
