@@ -1234,7 +1234,7 @@ pub fn cli(a: &SizeArgs) -> Result<u8, Error> {
     let s = Sizing::from_file(&a.spec)?;
     let threads = a.thread_count();
     let out = a.out_dir(&s.campaign);
-    if !a.quiet {
+    if !a.job.quiet {
         eprintln!(
             "size {}: {} outer points, diameter {} .. {} (tolerance {}), criterion {}, safety {}, {threads} threads, into {}",
             s.campaign.name(),
@@ -1258,9 +1258,9 @@ pub fn cli(a: &SizeArgs) -> Result<u8, Error> {
         }
     }
     let start = std::time::Instant::now();
-    let rows = run_sizing(&s, threads, a.quiet)?;
+    let rows = run_sizing(&s, threads, a.job.quiet)?;
     write_outputs(&s, &rows, &out)?;
-    if !a.quiet {
+    if !a.job.quiet {
         let runs: u64 = rows.iter().map(|r| r.runs).sum();
         println!(
             "{}: {} points, {runs} runs in {:.2} s; wrote {}",

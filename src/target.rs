@@ -1591,7 +1591,7 @@ pub fn cli(a: &TargetArgs) -> Result<u8, Error> {
     let threads = a.thread_count();
     let out = a.out_dir(&t.campaign);
     let p = t.params;
-    if !a.quiet {
+    if !a.job.quiet {
         eprintln!(
             "target {}: {} outer points, apoapse {} ± {} (band ± {}), periapse {} .. {} (tolerance {}), criterion {}, safety {}, {threads} threads, into {}",
             t.campaign.name(),
@@ -1608,9 +1608,9 @@ pub fn cli(a: &TargetArgs) -> Result<u8, Error> {
         );
     }
     let start = std::time::Instant::now();
-    let rows = run_target(&t, threads, a.quiet)?;
+    let rows = run_target(&t, threads, a.job.quiet)?;
     write_outputs(&t, &rows, &out)?;
-    if !a.quiet {
+    if !a.job.quiet {
         let runs: u64 = rows.iter().map(|r| r.runs).sum();
         println!(
             "{}: {} points, {runs} runs in {:.2} s; wrote {}",

@@ -60,26 +60,47 @@ fn parse_partition(s: &str) -> Result<String, String> {
     }
 }
 
-/// Arguments of `aerotether campaign`.
-#[derive(Debug, Clone, Args)]
-pub struct CampaignArgs {
-    /// Campaign file (TOML).
-    pub spec: PathBuf,
-    /// Output directory [default: out/NAME].
+/// The options every command that runs many scenes shares (`campaign`, `size`, `target`,
+/// `converge`): one declaration, flattened into each command's arguments (issue 29 item 5).
+#[derive(Debug, Clone, Default, Args)]
+pub struct JobOptions {
+    /// Output directory [default: out/NAME; converge: out/converge/NAME].
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Worker threads, 1 to 1024 [default: available cores].
     #[arg(long, value_name = "N", value_parser = threads_parser())]
     pub threads: Option<usize>,
+    /// No progress and no summary (errors only).
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+impl JobOptions {
+    /// The thread count (absent: the available cores).
+    pub fn thread_count(&self) -> usize {
+        thread_count(self.threads.unwrap_or(0))
+    }
+
+    /// The output directory: `--out`, else `default`.
+    pub fn out_or(&self, default: PathBuf) -> PathBuf {
+        self.out.clone().unwrap_or(default)
+    }
+}
+
+/// Arguments of `aerotether campaign`.
+#[derive(Debug, Clone, Args)]
+pub struct CampaignArgs {
+    /// Campaign file (TOML).
+    pub spec: PathBuf,
+    /// Output, threads, quiet.
+    #[command(flatten)]
+    pub job: JobOptions,
     /// Run only the run ids missing from DIR (after a kill, a Ctrl-C or a failed shard).
     #[arg(long)]
     pub resume: bool,
     /// Run only shard K of N (run ids with id % N == K), e.g. --shard 0/4.
     #[arg(long, value_name = "K/N", value_parser = parse_shard)]
     pub shard: Option<Shard>,
-    /// No progress and no summary (errors only).
-    #[arg(long)]
-    pub quiet: bool,
 }
 
 /// Arguments of `aerotether check`.
@@ -112,9 +133,10 @@ fn quoted(p: &Path) -> String {
 pub fn campaign(a: &CampaignArgs) -> Result<u8, Error> {
     let c = Campaign::from_file(&a.spec)?;
     let shard = a.shard.unwrap_or(Shard::WHOLE);
-    let threads = thread_count(a.threads.unwrap_or(0));
-    let out = a.out.clone().unwrap_or_else(|| default_out(&c));
-    if !a.quiet
+    let threads = a.job.thread_count();
+    let out = a.job.out_or(default_out(&c));
+    let quiet = a.job.quiet;
+    if !quiet
         && let Ok(m) = super::meta::read(&out)
         && m.spec_hash == c.spec_hash()
         && m.aerotether_version != super::meta::VERSION
@@ -127,13 +149,13 @@ pub fn campaign(a: &CampaignArgs) -> Result<u8, Error> {
         );
     }
     let stop = Arc::new(AtomicBool::new(false));
-    install_ctrl_c(stop.clone(), a.quiet)?;
+    install_ctrl_c(stop.clone(), quiet)?;
     let opts = ExecOptions {
         threads,
         output: Output::Dir(out.clone()),
         resume: a.resume,
         shard,
-        progress: if a.quiet {
+        progress: if quiet {
             ProgressMode::Quiet
         } else {
             ProgressMode::Auto
@@ -141,7 +163,7 @@ pub fn campaign(a: &CampaignArgs) -> Result<u8, Error> {
         stop,
         ..Default::default()
     };
-    if !a.quiet {
+    if !quiet {
         eprintln!(
             "campaign {}: {} runs ({} grid points x {} samples){}, {threads} threads, into {}",
             c.name(),
@@ -165,7 +187,7 @@ pub fn campaign(a: &CampaignArgs) -> Result<u8, Error> {
         .iter()
         .map(|(k, n)| format!("{k} {n}"))
         .collect();
-    if !a.quiet {
+    if !quiet {
         if o.removed_tmp > 0 {
             eprintln!(
                 "removed {} unfinished part file(s) of a previous run",

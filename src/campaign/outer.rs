@@ -13,9 +13,9 @@ use clap::Args;
 use serde::de::DeserializeOwned;
 
 use super::Campaign;
-use super::cli::threads_parser;
+use super::cli::JobOptions;
 use super::meta::write_atomic;
-use super::pool::{WorkerPool, thread_count};
+use super::pool::WorkerPool;
 use crate::VERSION;
 use crate::error::{Error, SpecError};
 use crate::input::{deserialize_at, show};
@@ -27,28 +27,20 @@ use crate::table::{self, Table, Value};
 pub struct OuterArgs {
     /// Study file (TOML): a campaign spec (the outer grid) plus its [sizing] or [target] table.
     pub spec: PathBuf,
-    /// Output directory [default: out/NAME].
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Worker threads, 1 to 1024 [default: available cores].
-    #[arg(long, value_name = "N", value_parser = threads_parser())]
-    pub threads: Option<usize>,
-    /// No progress and no summary (errors only).
-    #[arg(long)]
-    pub quiet: bool,
+    /// Output, threads, quiet.
+    #[command(flatten)]
+    pub job: JobOptions,
 }
 
 impl OuterArgs {
-    /// The thread count (0 or absent: the available cores).
+    /// The thread count (absent: the available cores).
     pub fn thread_count(&self) -> usize {
-        thread_count(self.threads.unwrap_or(0))
+        self.job.thread_count()
     }
 
     /// The output directory: `--out`, else `out/NAME`.
     pub fn out_dir(&self, campaign: &Campaign) -> PathBuf {
-        self.out
-            .clone()
-            .unwrap_or_else(|| PathBuf::from("out").join(campaign.name()))
+        self.job.out_or(PathBuf::from("out").join(campaign.name()))
     }
 }
 

@@ -16,9 +16,9 @@ use std::sync::Mutex;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
-use crate::campaign::cli::threads_parser;
+use crate::campaign::cli::JobOptions;
 use crate::campaign::exec::STATUS_PANIC;
-use crate::campaign::pool::{WorkerPool, thread_count};
+use crate::campaign::pool::WorkerPool;
 use crate::error::{Error, SpecError};
 use crate::observe::RunSummary;
 use crate::run::run_single;
@@ -51,18 +51,12 @@ pub struct ConvergeArgs {
     /// `--set tether.viscosity_pa_s=2.5e9`.
     #[arg(long = "set", value_name = "KEY=VALUE", value_parser = paths::parse_set_option)]
     pub set: Vec<(String, toml::Value)>,
-    /// Output directory [default: out/converge/NAME].
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Worker threads, 1 to 1024 [default: available cores].
-    #[arg(long, value_name = "N", value_parser = threads_parser())]
-    pub threads: Option<usize>,
+    /// Output, threads, quiet.
+    #[command(flatten)]
+    pub job: JobOptions,
     /// Do not call the Python step (convergence.md, convergence.png).
     #[arg(long)]
     pub no_plot: bool,
-    /// Print nothing but errors.
-    #[arg(long)]
-    pub quiet: bool,
 }
 
 /// One run of the study: its segment count, step factor and scene.
@@ -164,11 +158,11 @@ fn levels(a: &ConvergeArgs) -> Result<(String, Vec<f64>, Vec<Level>), SpecError>
 pub fn cli(a: &ConvergeArgs) -> Result<u8, Error> {
     let (name, windows, levels) = levels(a)?;
     let out = a
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join("converge").join(&name));
-    let threads = thread_count(a.threads.unwrap_or(0));
-    if !a.quiet {
+        .job
+        .out_or(PathBuf::from("out").join("converge").join(&name));
+    let threads = a.job.thread_count();
+    let quiet = a.job.quiet;
+    if !quiet {
         eprintln!(
             "converge {name}: segments {:?} × dt factors {:?} = {} runs on {threads} threads, into {}",
             a.segments,
@@ -177,7 +171,7 @@ pub fn cli(a: &ConvergeArgs) -> Result<u8, Error> {
             out.display()
         );
     }
-    let summaries = run_levels(&levels, threads, a.quiet)?;
+    let summaries = run_levels(&levels, threads, quiet)?;
     let mut table: Option<Table> = None;
     for (level, (summary, panicked)) in levels.iter().zip(&summaries) {
         let extra = [(
@@ -210,11 +204,11 @@ pub fn cli(a: &ConvergeArgs) -> Result<u8, Error> {
     if let Some(t) = &table {
         table::write_parquet(&path, t, &meta).map_err(|e| Error::io("write", &path, e))?;
     }
-    if !a.quiet {
+    if !quiet {
         eprintln!("wrote {}", path.display());
     }
     if !a.no_plot {
-        super::python::analysis("converge", &out, a.quiet);
+        super::python::analysis("converge", &out, quiet);
     }
     Ok(0)
 }
