@@ -79,11 +79,10 @@ pub mod problems;
 pub mod report;
 pub mod run;
 pub mod scene;
-pub mod sizing;
 pub mod stats;
 pub mod stepper;
+pub mod study;
 pub mod table;
-pub mod target;
 
 /// Version of this build, from `Cargo.toml` (`CARGO_PKG_VERSION`): the one definition, written
 /// to every output that records which aerotether made it (`campaign.json`, part files, study and

@@ -13,11 +13,11 @@ use aerotether::error::{Error, SpecError};
 use aerotether::report::cli::PrecisionArgs;
 use aerotether::run::run_scene;
 use aerotether::scene::{Scene, SceneSpec, paths};
-use aerotether::sizing::SizeArgs;
 use aerotether::stepper::Workspace;
+use aerotether::study::sizing::SizeArgs;
+use aerotether::study::target::TargetArgs;
 use aerotether::table::schema::SummaryLayout;
 use aerotether::table::{self, Table};
-use aerotether::target::TargetArgs;
 use clap::{Args, Parser, Subcommand};
 
 #[derive(Parser)]
@@ -124,16 +124,16 @@ fn dispatch(cmd: Command) -> Result<u8, Error> {
         Command::Campaign(a) => cli::campaign(&a),
         Command::Check(a) => {
             let threads = aerotether::campaign::pool::thread_count(a.threads.unwrap_or(0));
-            match aerotether::campaign::outer::study_of(&a.spec)? {
-                Some("sizing") => aerotether::sizing::check_cli(&a.spec, threads),
-                Some(_) => aerotether::target::check_cli(&a.spec, threads),
+            match aerotether::study::outer::study_of(&a.spec)? {
+                Some("sizing") => aerotether::study::sizing::check_cli(&a.spec, threads),
+                Some(_) => aerotether::study::target::check_cli(&a.spec, threads),
                 None => cli::check(&a),
             }
         }
         Command::Status(a) => cli::status_cmd(&a),
         Command::Precision(a) => aerotether::report::cli::cli(&a).map(|()| 0),
-        Command::Size(a) => aerotether::sizing::cli(&a),
-        Command::Target(a) => aerotether::target::cli(&a),
+        Command::Size(a) => aerotether::study::sizing::cli(&a),
+        Command::Target(a) => aerotether::study::target::cli(&a),
         Command::Converge(a) => aerotether::report::converge::cli(&a),
         Command::Slurm(a) => cli::slurm(&a),
     }

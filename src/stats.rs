@@ -1,6 +1,6 @@
 //! Small statistics used by the studies: the one-sided Clopper–Pearson upper confidence bound of
-//! a binomial proportion (chance-constrained sizing, [`crate::sizing`]) and the two-sided
-//! Clopper–Pearson interval (probability of success, [`crate::target`]).
+//! a binomial proportion (chance-constrained sizing, [`crate::study::sizing`]) and the two-sided
+//! Clopper–Pearson interval (probability of success, [`crate::study::target`]).
 //!
 //! **Clopper–Pearson** (Clopper & Pearson, *Biometrika* 26, 1934): after `x` failures in `n`
 //! independent trials, the one-sided upper bound `p_u` at confidence `c` is the failure

@@ -35,8 +35,7 @@ const LAYERS: &[&[&str]] = &[
     &["run", "problems"],
     &["table"],
     &["campaign"],
-    &["sizing", "report"],
-    &["target"],
+    &["study", "report"],
 ];
 
 /// File-to-file imports that close a cycle inside one module and are known. Each must still

@@ -283,9 +283,9 @@ fn issue16_fuzz_campaign_parser() {
                 let t: Option<toml::Table> = toml::from_str(&text).ok();
                 let has = |k: &str| t.as_ref().is_some_and(|t| t.contains_key(k));
                 if has("sizing") {
-                    aerotether::sizing::Sizing::from_text(&text, Some(&path)).map(|_| ())
+                    aerotether::study::sizing::Sizing::from_text(&text, Some(&path)).map(|_| ())
                 } else if has("target") {
-                    aerotether::target::Target::from_text(&text, Some(&path)).map(|_| ())
+                    aerotether::study::target::Target::from_text(&text, Some(&path)).map(|_| ())
                 } else {
                     Campaign::from_text(&text, Some(&path)).map(|_| ())
                 }

@@ -13,9 +13,11 @@ use aerotether::campaign::expand::expand;
 use aerotether::campaign::pool::WorkerPool;
 use aerotether::run::{Status, run_scene};
 use aerotether::scene::{Scene, SceneSpec, paths};
-use aerotether::sizing::{DIAMETER_PATH, Sizing, evaluate_candidate, run_sizing, sample_trees};
 use aerotether::stats::clopper_pearson_upper;
 use aerotether::stepper::Workspace;
+use aerotether::study::sizing::{
+    DIAMETER_PATH, Sizing, evaluate_candidate, run_sizing, sample_trees,
+};
 
 const SAMPLES: u64 = 24;
 const LIMIT: f64 = 0.3;
@@ -212,7 +214,7 @@ fn failed_runs_count_as_failures_and_are_named() {
         r.status_detail
     );
     // Both ends ran every sample: 2 × 24 failed runs, all named (at most MAX_NAMED_PROBLEMS).
-    assert!(2 * SAMPLES as usize <= aerotether::sizing::MAX_NAMED_PROBLEMS);
+    assert!(2 * SAMPLES as usize <= aerotether::study::sizing::MAX_NAMED_PROBLEMS);
     assert_eq!(
         r.status_detail.matches("criterion window").count(),
         2 * SAMPLES as usize

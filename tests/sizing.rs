@@ -6,8 +6,8 @@ use std::process::Command;
 
 use aerotether::run::{Status, run_scene};
 use aerotether::scene::{Scene, SceneSpec, paths};
-use aerotether::sizing::{DIAMETER_PATH, Sizing};
 use aerotether::stepper::Workspace;
+use aerotether::study::sizing::{DIAMETER_PATH, Sizing};
 
 fn base_path() -> String {
     format!(
@@ -79,7 +79,7 @@ fn bracket_passes_and_fails_when_rerun() {
         assert!(w[1] < w[0], "peak stress not decreasing: {stresses:?}");
     }
 
-    let row = aerotether::sizing::size_point(&s, 0, &mut ws);
+    let row = aerotether::study::sizing::size_point(&s, 0, &mut ws);
     println!("{row:?}");
     assert_eq!(row.status, "ok", "{row:?}");
     let (pass_stress, limit, passes) = independent(&s, 0, row.min_diameter_m, &mut ws);
@@ -141,7 +141,7 @@ fn issue14_window_criterion_brackets_the_window_peak() {
         let limit = scene.material.tensile_strength / s.params.safety_factor;
         (scene.tether.youngs_modulus * w.peak.value, limit)
     };
-    let row = aerotether::sizing::size_point(&s, 0, &mut ws);
+    let row = aerotether::study::sizing::size_point(&s, 0, &mut ws);
     assert_eq!(row.status, "ok", "{row:?}");
     let (stress, limit) = window(row.min_diameter_m, &mut ws);
     assert!(stress < limit, "min_diameter_m re-run: {stress} vs {limit}");
@@ -155,7 +155,7 @@ fn issue14_window_criterion_brackets_the_window_peak() {
     // A window longer than the run: every diameter fails, naming the reason.
     let long = text.replace("[300.0]", "[5000.0]");
     let s = Sizing::from_text(&long, None).unwrap();
-    let e = aerotether::sizing::evaluate(&s, 0, 6e-3, &mut ws);
+    let e = aerotether::study::sizing::evaluate(&s, 0, 6e-3, &mut ws);
     assert!(!e.passes);
     assert!(
         e.problem.contains("ends before exit + 5000 s"),

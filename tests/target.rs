@@ -9,7 +9,7 @@ use std::process::Command;
 use aerotether::run::{RunSummary, Status, run_scene};
 use aerotether::scene::{Scene, SceneSpec, paths};
 use aerotether::stepper::Workspace;
-use aerotether::target::{PERIAPSE_PATH, Target, target_point};
+use aerotether::study::target::{PERIAPSE_PATH, Target, target_point};
 
 fn base_path() -> String {
     format!(
@@ -95,7 +95,7 @@ fn reachable_target(ws: &mut Workspace) -> (Target, f64) {
 fn found_periapse_hits_the_target_and_the_corridor_is_bracketed() {
     let mut ws = Workspace::new();
     let (t, target) = reachable_target(&mut ws);
-    assert_eq!(t.criterion, aerotether::sizing::Criterion::Window);
+    assert_eq!(t.criterion, aerotether::study::sizing::Criterion::Window);
 
     // Monotonicity of the end apoapse in the periapse on this scene, checked first.
     let hs: Vec<f64> = (0..=10).map(|k| H_MIN + 5e3 * k as f64).collect();

@@ -13,7 +13,7 @@ use aerotether::run::{Status, run_scene};
 use aerotether::scene::{Scene, SceneSpec, paths};
 use aerotether::stats::clopper_pearson_interval;
 use aerotether::stepper::Workspace;
-use aerotether::target::{PERIAPSE_PATH, Target, best_candidate, run_target};
+use aerotether::study::target::{PERIAPSE_PATH, Target, best_candidate, run_target};
 
 const SAMPLES: u64 = 16;
 const SIGMA: f64 = 1000.0;

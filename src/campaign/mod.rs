@@ -13,7 +13,7 @@
 //! - **Output**: `DIR/campaign.json` ([`meta`]) and `DIR/runs/part-s{K}of{N}-{seq}.parquet`
 //!   ([`sink`]), each written to a temporary name and renamed.
 //! - **Outer-grid studies** (`size`, `target`) run a search per grid point on the same worker
-//!   pool; their shared loop, arguments and outputs are in [`outer`].
+//!   pool; they live one layer up, in [`crate::study`].
 //! - **Determinism**: rows are identical (every column but `wall_time_s`) whatever the thread
 //!   count, shard split or resume history.
 
@@ -24,7 +24,6 @@ pub mod exec;
 pub mod expand;
 pub mod idset;
 pub mod meta;
-pub mod outer;
 pub mod pool;
 pub mod resume;
 pub mod shard;

@@ -1,4 +1,4 @@
-//! The worker pool shared by campaigns ([`super::exec`]) and sizing ([`crate::sizing`]): an
+//! The worker pool shared by campaigns ([`super::exec`]) and sizing ([`crate::study::sizing`]): an
 //! explicit rayon pool of a given number of threads, one [`Workspace`] per worker job reused
 //! across the ids it takes, nothing parallel inside a job, and a job that panics (it should
 //! not) caught and turned into an item by the caller, with a fresh workspace.

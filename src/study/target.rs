@@ -16,7 +16,7 @@
 //! apoapse_band_m = 20e3         # corridor: |apoapse_end − target| ≤ band (≥ tolerance) …
 //! safety_factor = 1.0           # … and criterion peak stress < strength / safety_factor
 //! criterion = "window"          # "pass" | "window" | "run" (default "window" when the scene
-//!                               # has snap-load windows, else "pass"); see crate::sizing
+//!                               # has snap-load windows, else "pass"); see crate::study::sizing
 //! periapse_tolerance_m = 100.0  # the corridor ends' bisection stops when narrower
 //! stress_replicas = 4           # replicas at the found periapse ± k·run.sensitivity_offset_m
 //! ```
@@ -33,7 +33,7 @@
 //! search (`run_failed`): its apoapse means nothing.
 //!
 //! **Corridor.** `P(h)`: the run ends ok, `|A(h) − target| ≤ apoapse_band_m`, and it survives
-//! ([`crate::sizing::judge`]: criterion peak stress < tensile strength / safety factor, with a
+//! ([`crate::study::sizing::judge`]: criterion peak stress < tensile strength / safety factor, with a
 //! pass, and a complete window for `"window"`). If the run at the found periapse fails `P` →
 //! `no_survivable_corridor`. Otherwise each end is found by bisection between the found periapse
 //! (`P` true) and the range end (`P` false; if `P` holds at the range end, the corridor reaches
@@ -70,7 +70,7 @@
 //! `DIR/target_success.parquet` holds every candidate. No ladder without a found periapse. Cost:
 //! N × K runs per grid point beyond the search, at most [`MAX_RUNS`] in all.
 //!
-//! **Execution.** Like [`crate::sizing`]: grid points in parallel on the campaigns'
+//! **Execution.** Like [`crate::study::sizing`]: grid points in parallel on the campaigns'
 //! [`WorkerPool`], each search sequential in one [`Workspace`], rows sorted by grid index (output
 //! identical for any thread count); `DIR/target.parquet` (units in the field metadata, spec hash
 //! and version in the key-value metadata) and `DIR/target.json`. The success ladders run after
@@ -86,16 +86,16 @@ use serde::{Deserialize, Serialize};
 
 use crate::campaign::Campaign;
 use crate::campaign::expand;
-use crate::campaign::outer;
 use crate::campaign::pool::{WorkerPool, panic_message};
 use crate::campaign::spec::MAX_RUNS;
 use crate::error::{Error, SpecError, check};
 use crate::run::{Status, run_scene};
 use crate::scene::spec::MAX_SENSITIVITY_REPLICAS;
 use crate::scene::{Scene, SceneSpec, paths};
-use crate::sizing::{Criterion, judge};
 use crate::stats::clopper_pearson_interval;
 use crate::stepper::Workspace;
+use crate::study::outer;
+use crate::study::sizing::{Criterion, judge};
 use crate::table::{ColumnSpec, DType, Table, Value};
 
 /// The scene path searched.

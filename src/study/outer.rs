@@ -12,11 +12,11 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use clap::Args;
 use serde::de::DeserializeOwned;
 
-use super::Campaign;
-use super::cli::JobOptions;
-use super::meta::write_atomic;
-use super::pool::WorkerPool;
 use crate::VERSION;
+use crate::campaign::Campaign;
+use crate::campaign::cli::JobOptions;
+use crate::campaign::meta::write_atomic;
+use crate::campaign::pool::WorkerPool;
 use crate::error::{Error, SpecError};
 use crate::input::{deserialize_at, show};
 use crate::stepper::Workspace;
@@ -170,7 +170,7 @@ pub fn study_of(path: &Path) -> Result<Option<&'static str>, SpecError> {
 }
 
 /// What `aerotether check` prints of a study (`size`, `target`): its outer grid as a campaign
-/// ([`describe`](super::estimate::describe)), the search (`search`: what each grid point runs,
+/// ([`describe`](crate::campaign::estimate::describe)), the search (`search`: what each grid point runs,
 /// `runs_per_point` its runs, samples included, at most or about, as `search` says), and the
 /// campaign's cost estimate scaled to those runs. The estimate's sample runs are the outer
 /// grid's at the base value of the searched parameter, so it is a guide, not a bound.
@@ -181,14 +181,14 @@ pub fn check_study(
     runs_per_point: u64,
     threads: usize,
 ) -> Result<u8, Error> {
-    print!("{}", super::estimate::describe(c));
-    for w in super::estimate::warnings(c) {
+    print!("{}", crate::campaign::estimate::describe(c));
+    for w in crate::campaign::estimate::warnings(c) {
         eprintln!("warning: {w}");
     }
     let runs = c.grid_points().saturating_mul(runs_per_point);
     println!("search       {search}: {runs_per_point} runs per grid point, {runs} runs in all");
     let factor = runs as f64 / c.run_count().max(1) as f64;
-    let e = super::estimate::estimate(c, threads).scaled(factor);
+    let e = crate::campaign::estimate::estimate(c, threads).scaled(factor);
     print!("{}", e.render());
     if let Some((id, why)) = &e.first_invalid {
         return Err(Error::Refused(format!(
@@ -261,11 +261,9 @@ pub fn split_spec<P: DeserializeOwned>(
     }
     let campaign = Campaign::from_value(root, text, path)?;
     let offsets = matches!(rule, MonteCarloRule::OffsetOfSearched);
-    if let Some((i, d)) =
-        campaign.dispersions().iter().enumerate().find(|(_, d)| {
-            d.path == searched && !(offsets && d.apply == super::spec::Apply::Offset)
-        })
-    {
+    if let Some((i, d)) = campaign.dispersions().iter().enumerate().find(|(_, d)| {
+        d.path == searched && !(offsets && d.apply == crate::campaign::spec::Apply::Offset)
+    }) {
         return Err(if offsets {
             SpecError::new(
                 format!("monte_carlo.dispersions[{i}].apply"),

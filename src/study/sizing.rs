@@ -74,13 +74,13 @@ use serde::{Deserialize, Serialize};
 
 use crate::campaign::Campaign;
 use crate::campaign::expand;
-use crate::campaign::outer;
 use crate::campaign::pool::{WorkerPool, panic_message};
 use crate::error::{Error, SpecError, check};
 use crate::run::{Status, run_scene};
 use crate::scene::{Scene, SceneSpec, paths};
 use crate::stats::clopper_pearson_upper;
 use crate::stepper::Workspace;
+use crate::study::outer;
 use crate::table::{ColumnSpec, DType, Table, Value};
 
 /// The scene path bisected on.
