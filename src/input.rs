@@ -119,6 +119,16 @@ pub fn show(v: &toml::Value) -> String {
 
 /// Deserialises `node`, found at key `prefix` (`sizing`, `axes[2]`, empty for the root), into
 /// `T`; an error names the key path, the value and what is allowed, like every other input
+/// `show(x)`, or `none` for a value a row does not have (NaN in the row, null in the table):
+/// what console lines print instead of `NaN`.
+pub fn or_none(x: f64, show: impl FnOnce(f64) -> String) -> String {
+    if x.is_finite() {
+        show(x)
+    } else {
+        "none".to_string()
+    }
+}
+
 /// error.
 pub fn deserialize_at<T: serde::de::DeserializeOwned>(
     prefix: &str,

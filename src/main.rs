@@ -10,6 +10,7 @@ use std::process::ExitCode;
 
 use aerotether::campaign::cli::{self, CampaignArgs, CheckArgs, SlurmArgs, StatusArgs};
 use aerotether::error::{Error, SpecError};
+use aerotether::input::or_none;
 use aerotether::report::cli::PrecisionArgs;
 use aerotether::run::run_scene;
 use aerotether::scene::{Scene, SceneSpec, paths};
@@ -287,10 +288,10 @@ fn print_summary(s: &aerotether::run::RunSummary, scene: &Scene) {
     let m = &scene.mission;
     println!(
         "propellant equivalent  dv {} m/s; without the tether {} kg (Isp {} s); mass benefit {} kg (tether {:.1} kg + deployer {} kg)",
-        or_none(s.delta_v_equivalent, 3),
-        or_none(s.propellant_mass_equivalent, 2),
+        or_none(s.delta_v_equivalent, |x| format!("{x:.3}")),
+        or_none(s.propellant_mass_equivalent, |x| format!("{x:.2}")),
         m.isp_s,
-        or_none(s.mass_benefit, 2),
+        or_none(s.mass_benefit, |x| format!("{x:.2}")),
         scene.tether_mass,
         m.deployer_mass_kg
     );
@@ -299,22 +300,9 @@ fn print_summary(s: &aerotether::run::RunSummary, scene: &Scene) {
     }
 }
 
-/// `x` with `decimals` decimals, or `none` when it is not finite (the table's null).
-fn or_none(x: f64, decimals: usize) -> String {
-    if x.is_finite() {
-        format!("{x:.decimals$}")
-    } else {
-        "none".to_string()
-    }
-}
-
-/// `x` in exponent notation with 2 decimals, or `none` when it is not finite.
-fn exp_or_none(x: f64) -> String {
-    if x.is_finite() {
-        format!("{x:.2e}")
-    } else {
-        "none".to_string()
-    }
+/// `x` in exponent notation with 2 decimals.
+fn exp2(x: f64) -> String {
+    format!("{x:.2e}")
 }
 
 /// The error estimates, accuracy target and spreads of an assessed run (issue 15).
@@ -349,20 +337,16 @@ fn print_assessment(
                 String::new()
             }
         };
-        let value = if v.is_finite() {
-            format!("{v:.6e}")
-        } else {
-            "none".to_string()
-        };
+        let value = or_none(v, |x| format!("{x:.6e}"));
         let mut line = format!("  {:<24} {value}", q.name(w));
         if let Some(e) = est {
-            line.push_str(&format!("  error est {}{}", exp_or_none(e), rel(e)));
+            line.push_str(&format!("  error est {}{}", or_none(e, exp2), rel(e)));
         }
         if let Some(m) = mesh {
-            line.push_str(&format!("  mesh error est {}{}", exp_or_none(m), rel(m)));
+            line.push_str(&format!("  mesh error est {}{}", or_none(m, exp2), rel(m)));
         }
         if let Some(d) = spread {
-            line.push_str(&format!("  spread {}{}", exp_or_none(d), rel(d)));
+            line.push_str(&format!("  spread {}{}", or_none(d, exp2), rel(d)));
         }
         println!("{line}");
     }

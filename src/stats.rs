@@ -61,6 +61,13 @@ pub fn clopper_pearson_upper(failures: u64, samples: u64, confidence: f64) -> f6
 mod tests {
     use super::*;
 
+    #[test]
+    fn median_of_odd_even_and_empty() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 3.0, 2.0]), 2.5);
+        assert!(median(&[]).is_nan());
+    }
+
     /// P(X ≤ x; n, p), summed term by term in logarithms (independent of the beta function;
     /// no underflow of (1 − p)^n).
     fn binomial_cdf(x: u64, n: u64, p: f64) -> f64 {
@@ -191,5 +198,16 @@ mod tests {
                 last = p;
             }
         }
+    }
+}
+
+/// Median of `v` (NaN when empty; the mean of the two middle values for an even count).
+pub fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    match s.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => s[n / 2],
+        n => 0.5 * (s[n / 2 - 1] + s[n / 2]),
     }
 }

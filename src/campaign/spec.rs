@@ -738,6 +738,7 @@ fn apply_set(spec: &CampaignSpec, base: &LoadedBase) -> Result<FixedBase, SpecEr
         fixed
             .iter()
             .map(|(p, v)| (format!("set.{p:?}"), p.as_str(), show(v))),
+        false,
     )?;
     let mut tree = base.value.clone();
     let mut replaced = Vec::new();
@@ -782,32 +783,26 @@ fn exclusive_across_layers(
     axes: &[Axis],
     dispersions: &[Dispersion],
 ) -> Result<(), SpecError> {
-    let mut entries: Vec<(String, &str)> = Vec::new();
-    for (p, _) in &base.fixed {
-        entries.push((format!("set.{p:?}"), p));
-    }
-    for (i, a) in axes.iter().enumerate() {
-        entries.push((format!("axes[{i}].path"), &a.path));
-    }
-    for (i, d) in dispersions.iter().enumerate() {
-        entries.push((format!("monte_carlo.dispersions[{i}].path"), &d.path));
-    }
-    for (label, path) in &entries {
-        let Some(partner) = paths::exclusive_partner(path) else {
-            continue;
-        };
-        if let Some((first, _)) = entries.iter().find(|(_, p)| *p == partner) {
-            return Err(SpecError::new(
-                label.clone(),
-                format!("{path:?}"),
-                format!(
-                    "a key not overridden together with {partner} ({first} overrides it; they \
-                     are exclusive: vary one)"
-                ),
-            ));
-        }
-    }
-    Ok(())
+    let set = base
+        .fixed
+        .iter()
+        .map(|(p, _)| (format!("set.{p:?}"), p.as_str()));
+    let axes = axes
+        .iter()
+        .enumerate()
+        .map(|(i, a)| (format!("axes[{i}].path"), a.path.as_str()));
+    let draws = dispersions.iter().enumerate().map(|(i, d)| {
+        (
+            format!("monte_carlo.dispersions[{i}].path"),
+            d.path.as_str(),
+        )
+    });
+    paths::check_overrides(
+        set.chain(axes)
+            .chain(draws)
+            .map(|(label, p)| (label, p, format!("{p:?}"))),
+        true,
+    )
 }
 
 /// Step 4: the `[execution]` table.

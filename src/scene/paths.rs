@@ -109,15 +109,16 @@ pub fn set_override(
 }
 
 /// Checks one set of overrides given together, each as (where it is given, key path, value as
-/// written): no key twice (the later would silently win) and not both keys of an exclusive
-/// pair (which one is meant is unknowable). The error names the second entry and its value,
-/// and the first entry.
+/// written): not both keys of an exclusive pair (which one is meant is unknowable) and, unless
+/// `repeats` (a campaign's layers: a dispersion may scale an axis value), no key twice (the
+/// later would silently win). The error names the second entry and its value, and the first.
 pub fn check_overrides<'a>(
     entries: impl IntoIterator<Item = (String, &'a str, String)>,
+    repeats: bool,
 ) -> Result<(), SpecError> {
     let mut seen: Vec<(String, &str)> = Vec::new();
     for (label, path, value) in entries {
-        if let Some((first, _)) = seen.iter().find(|(_, p)| *p == path) {
+        if let Some((first, _)) = seen.iter().find(|(_, p)| *p == path && !repeats) {
             return Err(SpecError::new(
                 label,
                 value,
@@ -173,6 +174,7 @@ pub fn read_with_sets(
     check_overrides(
         sets.iter()
             .map(|(k, v)| (format!("--set {k}"), k.as_str(), v.to_string())),
+        false,
     )?;
     let text = crate::input::read_spec_text(path, "scene file")?;
     let mut tree: toml::Value =
@@ -287,6 +289,7 @@ mod tests {
                 keys.iter()
                     .enumerate()
                     .map(|(i, k)| (format!("#{i}"), *k, format!("v{i}"))),
+                false,
             )
         };
         assert!(e(&["run.duration_s", "tether.length_m", "integrator.dt_s"]).is_ok());

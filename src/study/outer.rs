@@ -20,7 +20,7 @@ use crate::campaign::pool::WorkerPool;
 use crate::error::{Error, SpecError};
 use crate::input::{deserialize_at, show};
 use crate::stepper::Workspace;
-use crate::table::{self, Table, Value};
+use crate::table::{self, ColumnSpec, DType, Table, Value};
 
 /// Arguments of an outer-grid study (`size`, `target`).
 #[derive(Debug, Clone, Args)]
@@ -198,6 +198,18 @@ pub fn check_study(
     }
     println!("ok: {} is valid", spec.display());
     Ok(0)
+}
+
+/// The first columns of a study's table: `grid_index`, then the outer grid's axis columns.
+pub fn grid_columns(c: &Campaign) -> Vec<ColumnSpec> {
+    let mut cols = vec![ColumnSpec::new(
+        "grid_index",
+        DType::U64,
+        "1",
+        "outer grid point, row-major over the axes (first axis slowest)",
+    )];
+    cols.extend(c.axis_columns());
+    cols
 }
 
 /// Names `path` in an error that does not name a file yet.

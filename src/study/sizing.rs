@@ -357,13 +357,7 @@ impl Sizing {
 
     /// The table's columns: grid_index, the outer parameters, then the results.
     pub fn columns(&self) -> Vec<ColumnSpec> {
-        let mut cols = vec![ColumnSpec::new(
-            "grid_index",
-            DType::U64,
-            "1",
-            "outer grid point, row-major over the axes (first axis slowest)",
-        )];
-        cols.extend(self.campaign.axis_columns());
+        let mut cols = outer::grid_columns(&self.campaign);
         cols.extend([
             ColumnSpec::new(
                 "min_diameter_m",
@@ -987,17 +981,12 @@ pub fn evaluate_candidate(
         .filter(|r| !r.3.is_empty())
         .map(|r| format!("sample {}: {}", r.0, r.3))
         .collect();
-    let mut dap: Vec<f64> = results
+    let dap: Vec<f64> = results
         .iter()
         .map(|r| r.4)
         .filter(|x| !x.is_nan())
         .collect();
-    dap.sort_by(f64::total_cmp);
-    let median = match dap.len() {
-        0 => f64::NAN,
-        n if n % 2 == 1 => dap[n / 2],
-        n => 0.5 * (dap[n / 2 - 1] + dap[n / 2]),
-    };
+    let median = crate::stats::median(&dap);
     let grid = s.campaign.grid_tree(g);
     let (mass, limit) = match scene_at(grid, d) {
         Ok(sc) => (

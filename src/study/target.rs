@@ -89,6 +89,7 @@ use crate::campaign::expand;
 use crate::campaign::pool::{WorkerPool, panic_message};
 use crate::campaign::spec::MAX_RUNS;
 use crate::error::{Error, SpecError, check};
+use crate::input::or_none;
 use crate::run::{Status, run_scene};
 use crate::scene::spec::MAX_SENSITIVITY_REPLICAS;
 use crate::scene::{Scene, SceneSpec, paths};
@@ -423,13 +424,7 @@ impl Target {
 
     /// The table's columns: grid_index, the outer parameters, then the results.
     pub fn columns(&self) -> Vec<ColumnSpec> {
-        let mut cols = vec![ColumnSpec::new(
-            "grid_index",
-            DType::U64,
-            "1",
-            "outer grid point, row-major over the axes (first axis slowest)",
-        )];
-        cols.extend(self.campaign.axis_columns());
+        let mut cols = outer::grid_columns(&self.campaign);
         let f = |name: &str, unit: &str, doc: &str| ColumnSpec::new(name, DType::F64, unit, doc);
         cols.extend([
             f(
@@ -510,13 +505,7 @@ impl Target {
     /// The columns of `DIR/target_success.parquet` (one row per grid point and candidate
     /// periapse of its ladder): grid_index, the outer parameters, then the curve.
     pub fn success_curve_columns(&self) -> Vec<ColumnSpec> {
-        let mut cols = vec![ColumnSpec::new(
-            "grid_index",
-            DType::U64,
-            "1",
-            "outer grid point, row-major over the axes (first axis slowest)",
-        )];
-        cols.extend(self.campaign.axis_columns());
+        let mut cols = outer::grid_columns(&self.campaign);
         let u = |name: &str, doc: &str| ColumnSpec::new(name, DType::U64, "1", doc);
         let f = |name: &str, unit: &str, doc: &str| ColumnSpec::new(name, DType::F64, unit, doc);
         cols.extend([
@@ -1117,15 +1106,6 @@ impl TargetRow {
 
 fn km(m: f64) -> String {
     format!("{:.4} km", m / 1e3)
-}
-
-/// `show(x)`, or "none" for a value the row does not have (NaN in the row, null in the table).
-fn or_none(x: f64, show: impl FnOnce(f64) -> String) -> String {
-    if x.is_finite() {
-        show(x)
-    } else {
-        "none".to_string()
-    }
 }
 
 /// The console line of one target row (`aerotether target` without `--quiet`).

@@ -15,6 +15,7 @@ use crate::report::baselines::{self, Dop853Sampling};
 use crate::report::cpu::CpuTimer;
 use crate::run::run_single;
 use crate::scene::{GravityChoice, Scene, SceneSpec};
+use crate::stats::median;
 use crate::stepper::{StepperMode, Workspace};
 
 /// Runs `$body` with `$g` the scene's gravity model and `$a` its drag model ([`NoAero`]
@@ -34,17 +35,6 @@ macro_rules! with_models {
             (GravityChoice::J2($g), Some($a)) => $body,
         }
     };
-}
-
-/// Median of `v` (NaN when empty).
-fn median(v: &[f64]) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    match s.len() {
-        0 => f64::NAN,
-        n if n % 2 == 1 => s[n / 2],
-        n => 0.5 * (s[n / 2 - 1] + s[n / 2]),
-    }
 }
 
 /// Runs `f` once, and `repeats − 1` more times when it succeeded; returns the first
