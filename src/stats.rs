@@ -57,6 +57,17 @@ pub fn clopper_pearson_upper(failures: u64, samples: u64, confidence: f64) -> f6
     puruspe::invbetai(confidence, a, b)
 }
 
+/// Median of `v` (NaN when empty; the mean of the two middle values for an even count).
+pub fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    match s.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => s[n / 2],
+        n => 0.5 * (s[n / 2 - 1] + s[n / 2]),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -198,16 +209,5 @@ mod tests {
                 last = p;
             }
         }
-    }
-}
-
-/// Median of `v` (NaN when empty; the mean of the two middle values for an even count).
-pub fn median(v: &[f64]) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    match s.len() {
-        0 => f64::NAN,
-        n if n % 2 == 1 => s[n / 2],
-        n => 0.5 * (s[n / 2 - 1] + s[n / 2]),
     }
 }

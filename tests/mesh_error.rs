@@ -29,7 +29,7 @@ fn pass_run(segments: u32, mesh: &str) -> RunSummary {
     ];
     for a in &sets {
         let (k, v) = aerotether::scene::paths::parse_assignment(a).unwrap();
-        aerotether::scene::paths::set_override(&mut tree, &k, v).unwrap();
+        aerotether::scene::paths::set(&mut tree, &k, v).unwrap();
     }
     let spec = aerotether::scene::SceneSpec::from_toml_value(tree).unwrap();
     let s = run_scene(&Scene::build(&spec).unwrap(), &mut Workspace::new()).summary;

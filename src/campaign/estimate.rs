@@ -266,7 +266,7 @@ pub fn warnings(c: &Campaign) -> Vec<String> {
         let mut found: Vec<(String, String, usize)> = Vec::new();
         for &j in &picked {
             let mut tree = c.base_tree().clone();
-            if crate::scene::paths::set_override(&mut tree, &a.path, a.values[j].clone()).is_err() {
+            if crate::scene::paths::set(&mut tree, &a.path, a.values[j].clone()).is_err() {
                 continue;
             }
             for w in of(tree) {

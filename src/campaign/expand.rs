@@ -91,7 +91,7 @@ pub fn expand_on(c: &Campaign, run_id: u64, mut tree: toml::Value) -> RunParams 
             } else {
                 toml::Value::Float(value)
             };
-            let _ = paths::set_override(&mut tree, &d.path, cell);
+            let _ = paths::set(&mut tree, &d.path, cell);
         }
     }
     let cells = c

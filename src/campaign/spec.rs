@@ -455,7 +455,7 @@ fn try_override(
     {
         return Err(None);
     }
-    paths::set_override(&mut tree, path, value).map_err(|_| None)?;
+    paths::set(&mut tree, path, value).map_err(|_| None)?;
     SceneSpec::from_toml_value(tree).map_err(|e| {
         if e.key.is_empty() && e.allowed.contains("unknown field") {
             None
@@ -755,9 +755,7 @@ fn apply_set(spec: &CampaignSpec, base: &LoadedBase) -> Result<FixedBase, SpecEr
                 Some(e) => return Err(scene_error(&key, v, e)),
             }
         }
-        if let Some(r) =
-            paths::set_override(&mut tree, path, v.clone()).map_err(|e| e.under("set: "))?
-        {
+        if let Some(r) = paths::set(&mut tree, path, v.clone()).map_err(|e| e.under("set: "))? {
             replaced.push((path.clone(), r));
         }
     }
@@ -1366,7 +1364,7 @@ impl Campaign {
         &self.fixed
     }
 
-    /// (`[set]` key, the exclusive key of the base scene it replaced, [`paths::set_override`]).
+    /// (`[set]` key, the exclusive key of the base scene it replaced, [`paths::set`]).
     pub fn replaced(&self) -> &[(String, &'static str)] {
         &self.replaced
     }
@@ -1452,7 +1450,7 @@ impl Campaign {
             for &i in factor {
                 let a = &self.axes[i];
                 // Paths were checked during validation; a set cannot fail on the same base.
-                let _ = paths::set_override(&mut tree, &a.path, a.values[k].clone());
+                let _ = paths::set(&mut tree, &a.path, a.values[k].clone());
             }
         }
         tree

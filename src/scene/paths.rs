@@ -11,8 +11,22 @@ use crate::error::SpecError;
 /// Looks up a dotted path in a TOML tree ([`crate::input::lookup`], the generic helper).
 pub use crate::input::lookup as get;
 
-/// Sets a dotted path in a TOML tree, creating tables on the way.
-pub fn set(root: &mut toml::Value, path: &str, value: toml::Value) -> Result<(), SpecError> {
+/// Sets a dotted path in a TOML tree, creating tables on the way: the one way a scene
+/// parameter is overridden (`--set`, a campaign's `[set]`, axes and draws, the studies'
+/// searched parameter). The key it excludes ([`exclusive_partner`]) is removed, so that
+/// `--set run.duration_s=700` on a scene that gives `run.duration_orbits` asks for 700 s
+/// instead of being refused as "both given"; returns that key when the tree held it.
+pub fn set(
+    root: &mut toml::Value,
+    path: &str,
+    value: toml::Value,
+) -> Result<Option<&'static str>, SpecError> {
+    insert(root, path, value)?;
+    Ok(exclusive_partner(path).filter(|p| remove(root, p)))
+}
+
+/// Inserts `value` at a dotted path, creating tables on the way.
+fn insert(root: &mut toml::Value, path: &str, value: toml::Value) -> Result<(), SpecError> {
     let keys: Vec<&str> = path.split('.').collect();
     let mut v = root;
     for (i, k) in keys.iter().enumerate() {
@@ -58,7 +72,7 @@ pub fn parse_set_option(s: &str) -> Result<(String, toml::Value), String> {
 /// Pairs of scene keys of which a scene gives one, not both: `run.duration_s` or
 /// `run.duration_orbits`; `integrator.dt_s` or `integrator.dt_limit_multiple`. Both in one
 /// file is an error of the scene; an override of one (`--set`, a campaign's `[set]`, axis or
-/// dispersion) replaces the other ([`set_override`]).
+/// dispersion) replaces the other ([`set`]).
 pub const EXCLUSIVE_KEYS: [(&str, &str); 2] = [
     ("run.duration_s", "run.duration_orbits"),
     ("integrator.dt_s", "integrator.dt_limit_multiple"),
@@ -93,19 +107,6 @@ fn remove(root: &mut toml::Value, path: &str) -> bool {
         }
     }
     v.as_table_mut().is_some_and(|t| t.remove(leaf).is_some())
-}
-
-/// Sets `path` like [`set`], as an override: the key it excludes ([`exclusive_partner`]) is
-/// removed from the tree, so that `--set run.duration_s=700` on a scene that gives
-/// `run.duration_orbits` asks for 700 s instead of being refused as "both given". Returns the
-/// key removed, if the tree held it.
-pub fn set_override(
-    root: &mut toml::Value,
-    path: &str,
-    value: toml::Value,
-) -> Result<Option<&'static str>, SpecError> {
-    set(root, path, value)?;
-    Ok(exclusive_partner(path).filter(|p| remove(root, p)))
 }
 
 /// Checks one set of overrides given together, each as (where it is given, key path, value as
@@ -166,7 +167,7 @@ impl Overridden {
 
 /// A scene file as a TOML tree with every `--set` override applied (not yet validated): each
 /// key at most once and not both of an exclusive pair ([`check_overrides`]); an override of
-/// one key of a pair replaces the file's other ([`set_override`]).
+/// one key of a pair replaces the file's other ([`set`]).
 pub fn read_with_sets(
     path: &std::path::Path,
     sets: &[(String, toml::Value)],
@@ -181,7 +182,7 @@ pub fn read_with_sets(
         toml::from_str(&text).map_err(|e| SpecError::parse(e.to_string()).in_file(path))?;
     let mut replaced = Vec::new();
     for (k, v) in sets {
-        if let Some(r) = set_override(&mut tree, k, v.clone())? {
+        if let Some(r) = set(&mut tree, k, v.clone())? {
             replaced.push((k.clone(), r));
         }
     }
@@ -258,7 +259,7 @@ mod tests {
     fn an_override_replaces_the_exclusive_key_of_the_file() {
         let mut tree: toml::Value =
             toml::from_str("[run]\nduration_orbits = 1.0\n[integrator]\ndt_s = 0.5\n").unwrap();
-        let r = set_override(&mut tree, "run.duration_s", toml::Value::Float(700.0)).unwrap();
+        let r = set(&mut tree, "run.duration_s", toml::Value::Float(700.0)).unwrap();
         assert_eq!(r, Some("run.duration_orbits"));
         assert!(get(&tree, "run.duration_orbits").is_none());
         assert_eq!(
@@ -266,9 +267,9 @@ mod tests {
             Some(&toml::Value::Float(700.0))
         );
         // Setting the key the file already has removes nothing.
-        let r = set_override(&mut tree, "integrator.dt_s", toml::Value::Float(0.1)).unwrap();
+        let r = set(&mut tree, "integrator.dt_s", toml::Value::Float(0.1)).unwrap();
         assert_eq!(r, None);
-        let r = set_override(
+        let r = set(
             &mut tree,
             "integrator.dt_limit_multiple",
             toml::Value::Float(0.5),
@@ -277,7 +278,7 @@ mod tests {
         assert_eq!(r, Some("integrator.dt_s"));
         assert!(get(&tree, "integrator.dt_s").is_none());
         // A key outside the pairs leaves the tree's other keys alone.
-        let r = set_override(&mut tree, "tether.length_m", toml::Value::Float(1e5)).unwrap();
+        let r = set(&mut tree, "tether.length_m", toml::Value::Float(1e5)).unwrap();
         assert_eq!(r, None);
         assert!(get(&tree, "run.duration_s").is_some());
     }
