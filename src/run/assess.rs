@@ -323,7 +323,11 @@ pub fn run_assessed(scene: &Scene, ws: &mut Workspace) -> RunOutput {
 
     let mesh_error_est = (a.mesh != MeshEstimate::None).then(|| {
         let n = scene.source.tether.segments;
-        match mesh_partner(scene, level) {
+        // A failed reported run has no value to estimate: its partner is not run.
+        let partner = (reported.summary.status == Status::Ok)
+            .then(|| mesh_partner(scene, level))
+            .flatten();
+        match partner {
             Some(partner) => {
                 runs += 1;
                 let m = mesh_partner_segments(a.mesh, n).expect("a partner was built");
