@@ -111,12 +111,14 @@ fn dispatch(cmd: Command) -> Result<u8, Error> {
                 accuracy: true,
                 spread: true,
                 mesh: true,
+                mesh_target: true,
                 heating: true,
             };
             print!(
                 "\nAssessment columns, at the end of the row when the scene asks for them \
                  (integrator.error_estimate or integrator.accuracy: error_est; \
-                 integrator.accuracy: accuracy_met, refinements; \
+                 integrator.accuracy: accuracy_met, refinements; with a mesh estimate too: \
+                 step_accuracy_met, mesh_accuracy_met, mesh_refinements, segments_run; \
                  integrator.mesh_error_estimate: mesh_error_est; run.sensitivity_replicas: \
                  spread; docs/accuracy.md):\n\n{}",
                 table::schema::markdown(&table::schema::assessment_specs(&all))
@@ -322,7 +324,19 @@ fn print_assessment(
     heating: bool,
 ) {
     use aerotether::run::assess::Estimated;
-    if let Some(met) = a.accuracy_met {
+    if let Some((step, mesh)) = a.step_mesh_met {
+        let word = |m: bool| if m { "met" } else { "NOT MET" };
+        println!(
+            "accuracy target        step {} after {} halvings, mesh {} after {} doublings \
+             ({} segments; {} runs)",
+            word(step),
+            a.refinements,
+            word(mesh),
+            a.mesh_refinements,
+            a.segments_run,
+            a.runs
+        );
+    } else if let Some(met) = a.accuracy_met {
         println!(
             "accuracy target        {} after {} step halvings ({} runs)",
             if met { "met" } else { "NOT MET" },

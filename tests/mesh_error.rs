@@ -12,6 +12,11 @@ use aerotether::scene::Scene;
 use aerotether::stepper::Workspace;
 
 fn pass_run(segments: u32, mesh: &str) -> RunSummary {
+    pass_run_with(segments, mesh, &[])
+}
+
+/// [`pass_run`] with more `KEY=VALUE` settings (a key given again replaces the earlier one).
+fn pass_run_with(segments: u32, mesh: &str, extra: &[&str]) -> RunSummary {
     let text = std::fs::read_to_string(format!(
         "{}/campaigns/paper_aerobraking.toml",
         env!("CARGO_MANIFEST_DIR")
@@ -27,8 +32,9 @@ fn pass_run(segments: u32, mesh: &str) -> RunSummary {
         "orbit.true_anomaly_deg=-40.0".into(),
         format!("integrator.mesh_error_estimate=\"{mesh}\""),
     ];
-    for a in &sets {
+    for a in sets.iter().map(String::as_str).chain(extra.iter().copied()) {
         let (k, v) = aerotether::scene::paths::parse_assignment(a).unwrap();
+        // (A later assignment of the same key replaces the earlier one.)
         aerotether::scene::paths::set(&mut tree, &k, v).unwrap();
     }
     let spec = aerotether::scene::SceneSpec::from_toml_value(tree).unwrap();
@@ -121,4 +127,63 @@ fn the_estimate_is_richardson_on_the_partner_mesh_and_null_where_n_does_not_conv
     assert_eq!(a.runs, 2, "the run and its partner");
     assert!(a.error_est.is_none(), "no step estimate was asked for");
     assert!(pass_run(6, "none").assessment.is_none());
+}
+
+/// Issue 34 item 1: the accuracy target refines N as well as dt. At 12 segments the coarse
+/// estimate of Δapoapse is ~6 % of it, at 24 ~1 %; a 3 % target with two doublings allowed
+/// stops at 24 (one doubling), reports exactly the 24-segment run, and estimates its mesh error
+/// from the 12-segment run it already has (|q(24) − q(12)|/3); with no doubling allowed the row
+/// says that the mesh target was not met.
+#[test]
+fn the_accuracy_target_doubles_the_mesh_until_its_mesh_estimate_meets_it() {
+    let target = [
+        "integrator.accuracy=0.03",
+        "integrator.accuracy_on=[\"delta_apoapse_m\", \"min_probe_altitude_m\"]",
+    ];
+    let refine = |doublings: u32| {
+        let d = format!("integrator.max_mesh_refinements={doublings}");
+        let mut sets = target.to_vec();
+        sets.push(&d);
+        pass_run_with(12, "coarse", &sets)
+    };
+    let plain12 = pass_run(12, "none");
+    let plain24 = pass_run(24, "none");
+
+    let r = refine(2);
+    let a = r.assessment.as_ref().unwrap();
+    assert_eq!(a.mesh_refinements, 1, "one doubling: 12 -> 24");
+    assert_eq!(a.segments_run, 24);
+    assert_eq!(a.step_mesh_met, Some((true, true)));
+    assert_eq!(a.accuracy_met, Some(true));
+    assert_eq!(r.outcome.nodes, plain24.outcome.nodes);
+    for (q, name) in QUANTITIES {
+        // The reported run is the 24-segment run, bit for bit.
+        assert_eq!(q.value(&r), q.value(&plain24), "{name}");
+        let want = (q.value(&plain24) - q.value(&plain12)).abs() / 3.0;
+        let got = mesh_est(&r, q);
+        assert!(
+            (got - want).abs() <= 1e-12 * want,
+            "{name}: {got} against {want}"
+        );
+        assert!(got <= 0.03 * q.value(&r).abs(), "{name}");
+    }
+    // The step ladders at 12 and 24 segments (each a run and its dt/2 partner) and the
+    // 6-segment partner of the first estimate: five runs.
+    assert_eq!(a.runs, 5);
+
+    let capped = refine(0);
+    let c = capped.assessment.as_ref().unwrap();
+    assert_eq!((c.mesh_refinements, c.segments_run), (0, 12));
+    assert_eq!(
+        c.step_mesh_met,
+        Some((true, false)),
+        "the step met it, the mesh did not"
+    );
+    assert_eq!(c.accuracy_met, Some(false));
+    let e = mesh_est(&capped, Estimated::DeltaApoapse);
+    assert!(e > 0.03 * Estimated::DeltaApoapse.value(&capped).abs());
+    assert_eq!(
+        Estimated::DeltaApoapse.value(&capped),
+        Estimated::DeltaApoapse.value(&plain12)
+    );
 }

@@ -140,6 +140,13 @@ impl Columns for Option<Assessment> {
         if layout.accuracy {
             out.push(Value::Bool(a.and_then(|a| a.accuracy_met).unwrap_or(false)));
             out.push(Value::U64(a.map_or(0, |a| u64::from(a.refinements))));
+            if layout.mesh_target {
+                let met = a.and_then(|a| a.step_mesh_met);
+                out.push(Value::Bool(met.is_some_and(|m| m.0)));
+                out.push(Value::Bool(met.is_some_and(|m| m.1)));
+                out.push(Value::U64(a.map_or(0, |a| u64::from(a.mesh_refinements))));
+                out.push(Value::U64(a.map_or(0, |a| u64::from(a.segments_run))));
+            }
         }
         if layout.mesh {
             floats(a.and_then(|a| a.mesh_error_est.as_ref()), out);
@@ -198,6 +205,32 @@ pub fn assessment_specs(layout: &SummaryLayout) -> Vec<ColumnSpec> {
             "1",
             "step halvings the accuracy target took (dt_s is the step settled on)",
         ));
+        if layout.mesh_target {
+            out.push(ColumnSpec::new(
+                "step_accuracy_met",
+                DType::Bool,
+                "",
+                "every step estimate (q_error_est) of integrator.accuracy_on is <= integrator.accuracy * |value| at the reported mesh",
+            ));
+            out.push(ColumnSpec::new(
+                "mesh_accuracy_met",
+                DType::Bool,
+                "",
+                "every mesh estimate (q_mesh_error_est) of the integrator.accuracy_on outputs that converge in N is <= integrator.accuracy * |value|; accuracy_met is step_accuracy_met and mesh_accuracy_met",
+            ));
+            out.push(ColumnSpec::new(
+                "mesh_refinements",
+                DType::U64,
+                "1",
+                "segment-count doublings the accuracy target took (integrator.max_mesh_refinements)",
+            ));
+            out.push(ColumnSpec::new(
+                "segments_run",
+                DType::U64,
+                "1",
+                "segments of the reported run: segments * 2^mesh_refinements (nodes, the step and every output are that run's); 0 when the row did not run",
+            ));
+        }
     }
     if layout.mesh {
         for q in Estimated::all(w, layout.heating) {

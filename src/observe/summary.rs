@@ -137,6 +137,9 @@ pub struct SummaryLayout {
     pub spread: bool,
     /// `q_mesh_error_est` columns (`integrator.mesh_error_estimate` not `none`).
     pub mesh: bool,
+    /// `step_accuracy_met`, `mesh_accuracy_met`, `mesh_refinements` and `segments_run`: an
+    /// accuracy target with a mesh estimate.
+    pub mesh_target: bool,
     /// The heating columns (an atmosphere and `[heating] model = "passive"`).
     pub heating: bool,
 }
@@ -172,6 +175,13 @@ pub struct Assessment {
     pub accuracy_met: Option<bool>,
     /// Step halvings of the reported run relative to the scene's step.
     pub refinements: u32,
+    /// Whether the step estimates met the target and whether the mesh estimates did, when an
+    /// accuracy target applies to both (`accuracy_met` is then both).
+    pub step_mesh_met: Option<(bool, bool)>,
+    /// Segment-count doublings of the reported run relative to the scene's `tether.segments`.
+    pub mesh_refinements: u32,
+    /// The reported run's segment count.
+    pub segments_run: u32,
     /// max − min of each output over the run and its replicas, when replicas were run.
     pub spread: Option<Vec<f64>>,
     /// Mesh error estimate of each output (NaN where it does not converge in the segment

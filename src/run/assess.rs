@@ -1,5 +1,6 @@
 //! How far a run's outputs can be trusted, measured by the run itself (issue 15): an error
-//! estimate from a second step size, an accuracy target met by halving the step, and the
+//! estimate from a second step size, a mesh error estimate from a second segment count
+//! (issue 34), an accuracy target met by halving the step and doubling the segments, and the
 //! chaotic spread over replicas with a moved initial periapse.
 //!
 //! # Error estimate (`integrator.error_estimate`)
@@ -38,6 +39,17 @@
 //! (`paper_benchmark`: the peak is at t ≈ 2160 s at dt = 1.69 and 0.85 s, 12 % below the
 //! converged value at t ≈ 18 370 s of every finer step). A row that hits the cap keeps
 //! `accuracy_met = false` and the estimate it reached.
+//!
+//! # Mesh error (`integrator.mesh_error_estimate`) and the mesh target
+//!
+//! A partner run with ⌊N/2⌋ or 2N segments gives Richardson in the segment length `h = L/N`
+//! at order 2 (measured: docs/accuracy.md, "Mesh error") for the outputs that converge in N
+//! ([`Estimated::converges_in_segments`]); the others get none. With an accuracy target too,
+//! the target applies to those mesh estimates of `accuracy_on`, and
+//! `integrator.max_mesh_refinements` lets the row start again at 2N (its own step ladder)
+//! while one is above ε·|q|; the run reported at N is then the partner of the estimate at 2N
+//! (`run_assessed`). Caveat: each part is held to ε on its own, so the total error bar is
+//! up to 2ε.
 //!
 //! # Chaotic spread (`run.sensitivity_replicas = K`)
 //!
@@ -88,6 +100,8 @@ pub(crate) struct AssessSettings {
     pub offset_m: f64,
     /// `integrator.mesh_error_estimate`.
     pub mesh: MeshEstimate,
+    /// `integrator.max_mesh_refinements`.
+    pub max_mesh_refinements: u32,
 }
 
 impl AssessSettings {
@@ -102,6 +116,7 @@ impl AssessSettings {
             replicas: r.sensitivity_replicas,
             offset_m: r.sensitivity_offset_m,
             mesh: i.mesh_error_estimate,
+            max_mesh_refinements: i.max_mesh_refinements,
         }
     }
 
@@ -277,118 +292,239 @@ impl Ladder<'_> {
     }
 }
 
-/// Runs `scene` with the assessment it asks for ([`requested`]); the reported summary carries
-/// an [`Assessment`], its `wall_time` is the whole row's.
-pub(crate) fn run_assessed(scene: &Scene, ws: &mut Workspace) -> RunOutput {
-    let wall = Instant::now();
-    let a = &AssessSettings::of(&scene.source);
-    let windows = &scene.source.run.pass.snap_windows_s;
-    let quantities = Estimated::all(windows, scene.heating.is_some());
+/// The indices of `quantities` that the accuracy target applies to (`integrator.accuracy_on`).
+fn target_indices(a: &AssessSettings, quantities: &[Estimated], windows: &[f64]) -> Vec<usize> {
+    (0..quantities.len())
+        .filter(|&i| {
+            let q = quantities[i];
+            a.accuracy_on.iter().any(|name| {
+                *name == q.name(windows)
+                    || (name == SNAP_WINDOWS && matches!(q, Estimated::Window(_)))
+            })
+        })
+        .collect()
+}
+
+/// Whether every estimate `est[i]` of `targets` is at most `eps·|q_i|` of the ok run `s`.
+fn within(
+    s: &RunSummary,
+    quantities: &[Estimated],
+    targets: &[usize],
+    est: &[f64],
+    eps: f64,
+) -> bool {
+    s.outcome.status == Status::Ok
+        && targets
+            .iter()
+            .all(|&i| est[i] <= eps * quantities[i].value(s).abs())
+}
+
+/// What the step part of a row's assessment found at one mesh.
+struct StepAssessed {
+    /// The reported run (the finest step the target settled on).
+    reported: RunOutput,
+    /// Its step halvings.
+    level: i32,
+    /// Its step estimates, when asked for.
+    error_est: Option<Vec<f64>>,
+    /// Whether they met the target, when one is set.
+    met: Option<bool>,
+    /// Runs taken.
+    runs: u64,
+}
+
+/// The step estimate and the step refinement of the accuracy target at `scene`'s mesh.
+fn assess_step(
+    scene: &Scene,
+    a: &AssessSettings,
+    quantities: &[Estimated],
+    targets: &[usize],
+    ws: &mut Workspace,
+) -> StepAssessed {
     let mut ladder = Ladder {
         scene,
         runs: Vec::new(),
     };
     let mut level = 0i32;
     let mut error_est = None;
-    let mut accuracy_met = None;
+    let mut met = None;
     if a.estimate || a.accuracy.is_some() {
-        let mut est = ladder.estimate(0, &quantities, ws);
+        let mut est = ladder.estimate(0, quantities, ws);
         if let Some(eps) = a.accuracy {
-            let targets: Vec<usize> = (0..quantities.len())
-                .filter(|&i| {
-                    let q = quantities[i];
-                    a.accuracy_on.iter().any(|name| {
-                        *name == q.name(windows)
-                            || (name == SNAP_WINDOWS && matches!(q, Estimated::Window(_)))
-                    })
-                })
-                .collect();
-            let met = |ladder: &mut Ladder, level: i32, est: &[f64], ws: &mut Workspace| {
-                let s = &ladder.get(level, ws).summary;
-                s.outcome.status == Status::Ok
-                    && targets
-                        .iter()
-                        .all(|&i| est[i] <= eps * quantities[i].value(s).abs())
-            };
-            let mut ok = met(&mut ladder, level, &est, ws);
+            let mut ok = within(
+                &ladder.get(level, ws).summary,
+                quantities,
+                targets,
+                &est,
+                eps,
+            );
             while !ok && level < a.max_refinements as i32 {
                 level += 1;
-                est = ladder.estimate(level, &quantities, ws);
-                ok = met(&mut ladder, level, &est, ws);
+                est = ladder.estimate(level, quantities, ws);
+                ok = within(
+                    &ladder.get(level, ws).summary,
+                    quantities,
+                    targets,
+                    &est,
+                    eps,
+                );
             }
-            accuracy_met = Some(ok);
+            met = Some(ok);
         }
         error_est = Some(est);
     } else {
         ladder.get(0, ws);
     }
     ladder.get(level, ws);
-    let mut runs = ladder.runs.len() as u64;
+    let runs = ladder.runs.len() as u64;
     let i = ladder
         .runs
         .iter()
         .position(|(l, _)| *l == level)
         .expect("the reported level was run");
-    let reported = ladder.runs.swap_remove(i).1;
-
-    let spread = (a.replicas > 0).then(|| {
-        let base: Vec<f64> = quantities
-            .iter()
-            .map(|q| q.value(&reported.summary))
-            .collect();
-        let (mut lo, mut hi) = (base.clone(), base);
-        let mut failed = reported.summary.outcome.status != Status::Ok;
-        for j in 0..a.replicas {
-            let k = f64::from(j / 2 + 1);
-            let offset = if j % 2 == 0 { k } else { -k } * a.offset_m;
-            runs += 1;
-            let mut spec = scene.source.clone();
-            spec.orbit.periapse_altitude_m += offset;
-            match Scene::build(&spec) {
-                Ok(mut s) => {
-                    // (Run with `run_single`: a replica is never assessed itself.)
-                    s.source.output.timeseries_every = 0;
-                    let s = at_level(&s, level);
-                    let out = run_single(&s, ws);
-                    failed |= out.summary.outcome.status != Status::Ok;
-                    for (i, q) in quantities.iter().enumerate() {
-                        let v = q.value(&out.summary);
-                        lo[i] = lo[i].min(v);
-                        hi[i] = hi[i].max(v);
-                    }
-                }
-                Err(_) => failed = true,
-            }
-        }
-        if failed {
-            vec![f64::NAN; quantities.len()]
-        } else {
-            hi.iter().zip(&lo).map(|(h, l)| h - l).collect()
-        }
-    });
-
-    let mesh_error_est = (a.mesh != MeshEstimate::None).then(|| {
-        let n = scene.source.tether.segments;
-        // A failed reported run has no value to estimate: its partner is not run.
-        let partner = (reported.summary.outcome.status == Status::Ok)
-            .then(|| mesh_partner(scene, level))
-            .flatten();
-        match partner {
-            Some(partner) => {
-                runs += 1;
-                let m = mesh_partner_segments(a.mesh, n).expect("a partner was built");
-                let b = run_single(&partner, ws).summary;
-                mesh_estimates(&quantities, &reported.summary, n, &b, m)
-            }
-            None => vec![f64::NAN; quantities.len()],
-        }
-    });
-
-    let mut out = reported;
-    out.summary.assessment = Some(Assessment {
+    StepAssessed {
+        reported: ladder.runs.swap_remove(i).1,
+        level,
         error_est,
-        accuracy_met,
-        refinements: level as u32,
+        met,
+        runs,
+    }
+}
+
+/// `scene` with twice its segments, built anew like a mesh partner ([`mesh_partner`]) but kept
+/// whole (its time series, when asked for, is the row's); `None` when it does not build.
+fn doubled_mesh(scene: &Scene) -> Option<Scene> {
+    let n = scene.source.tether.segments;
+    let mut spec = scene.source.clone();
+    spec.tether.segments = n.checked_mul(2)?;
+    if let Some(dt) = spec.integrator.dt_s {
+        spec.integrator.dt_s = Some(dt / 2.0);
+    }
+    Scene::build(&spec).ok()
+}
+
+/// The chaotic spread of the reported run `reported` of `scene` at step level `level` over
+/// `a.replicas` re-runs with the periapse moved (module docs); NaN when one fails.
+fn replica_spread(
+    scene: &Scene,
+    level: i32,
+    reported: &RunSummary,
+    a: &AssessSettings,
+    quantities: &[Estimated],
+    ws: &mut Workspace,
+) -> Vec<f64> {
+    let base: Vec<f64> = quantities.iter().map(|q| q.value(reported)).collect();
+    let (mut lo, mut hi) = (base.clone(), base);
+    let mut failed = reported.outcome.status != Status::Ok;
+    for j in 0..a.replicas {
+        let k = f64::from(j / 2 + 1);
+        let offset = if j % 2 == 0 { k } else { -k } * a.offset_m;
+        let mut spec = scene.source.clone();
+        spec.orbit.periapse_altitude_m += offset;
+        match Scene::build(&spec) {
+            Ok(mut s) => {
+                // (Run with `run_single`: a replica is never assessed itself.)
+                s.source.output.timeseries_every = 0;
+                let s = at_level(&s, level);
+                let out = run_single(&s, ws);
+                failed |= out.summary.outcome.status != Status::Ok;
+                for (i, q) in quantities.iter().enumerate() {
+                    let v = q.value(&out.summary);
+                    lo[i] = lo[i].min(v);
+                    hi[i] = hi[i].max(v);
+                }
+            }
+            Err(_) => failed = true,
+        }
+    }
+    if failed {
+        vec![f64::NAN; quantities.len()]
+    } else {
+        hi.iter().zip(&lo).map(|(h, l)| h - l).collect()
+    }
+}
+
+/// Runs `scene` with the assessment it asks for ([`requested`]); the reported summary carries
+/// an [`Assessment`], its `wall_time` is the whole row's.
+///
+/// With an accuracy target and a mesh estimate the target applies to the mesh estimates of
+/// the `accuracy_on` outputs that converge in N as well: while one is above ε·|q| (and
+/// `integrator.max_mesh_refinements` allows) the row starts again at 2N segments with its own
+/// step ladder, and the run it reported at N is the coarse partner of the estimate at 2N
+/// (`e = |q(2N) − q(N)|/3`), so a doubling costs the finer mesh's runs only.
+pub(crate) fn run_assessed(scene: &Scene, ws: &mut Workspace) -> RunOutput {
+    let wall = Instant::now();
+    let a = &AssessSettings::of(&scene.source);
+    let windows = &scene.source.run.pass.snap_windows_s;
+    let quantities = Estimated::all(windows, scene.heating.is_some());
+    let targets = target_indices(a, &quantities, windows);
+    let mesh_targets: Vec<usize> = targets
+        .iter()
+        .copied()
+        .filter(|&i| quantities[i].converges_in_segments())
+        .collect();
+    let mut runs = 0u64;
+    let mut current = std::borrow::Cow::Borrowed(scene);
+    // The run reported at the previous (coarser) mesh: (segments, summary).
+    let mut coarser: Option<(u32, RunSummary)> = None;
+    let mut mesh_refinements = 0u32;
+    let (step, mesh_error_est, mesh_met) = loop {
+        let step = assess_step(&current, a, &quantities, &targets, ws);
+        runs += step.runs;
+        let n = current.source.tether.segments;
+        let reported = &step.reported.summary;
+        let mesh_error_est = (a.mesh != MeshEstimate::None).then(|| match &coarser {
+            Some((m, b)) => mesh_estimates(&quantities, reported, n, b, *m),
+            // A failed reported run has no value to estimate: its partner is not run.
+            None => match (reported.outcome.status == Status::Ok)
+                .then(|| mesh_partner(&current, step.level))
+                .flatten()
+            {
+                Some(partner) => {
+                    runs += 1;
+                    let m = mesh_partner_segments(a.mesh, n).expect("a partner was built");
+                    let b = run_single(&partner, ws).summary;
+                    mesh_estimates(&quantities, reported, n, &b, m)
+                }
+                None => vec![f64::NAN; quantities.len()],
+            },
+        });
+        let mesh_met = match (a.accuracy, &mesh_error_est) {
+            (Some(eps), Some(est)) => Some(within(reported, &quantities, &mesh_targets, est, eps)),
+            _ => None,
+        };
+        if mesh_met == Some(false)
+            && reported.outcome.status == Status::Ok
+            && mesh_refinements < a.max_mesh_refinements
+            && let Some(finer) = doubled_mesh(&current)
+        {
+            coarser = Some((n, step.reported.summary));
+            current = std::borrow::Cow::Owned(finer);
+            mesh_refinements += 1;
+            continue;
+        }
+        break (step, mesh_error_est, mesh_met);
+    };
+    let spread = (a.replicas > 0).then(|| {
+        runs += u64::from(a.replicas);
+        replica_spread(
+            &current,
+            step.level,
+            &step.reported.summary,
+            a,
+            &quantities,
+            ws,
+        )
+    });
+    let step_mesh_met = step.met.zip(mesh_met);
+    let mut out = step.reported;
+    out.summary.assessment = Some(Assessment {
+        error_est: step.error_est,
+        accuracy_met: step_mesh_met.map_or(step.met, |(s, m)| Some(s && m)),
+        refinements: step.level as u32,
+        step_mesh_met,
+        mesh_refinements,
+        segments_run: current.source.tether.segments,
         spread,
         mesh_error_est,
         runs,

@@ -163,6 +163,14 @@ pub struct IntegratorSpec {
     /// or twice the segments and Richardson in the segment length ([`crate::run::assess`]).
     #[serde(default)]
     pub mesh_error_estimate: MeshEstimate,
+    /// Most segment-count doublings the accuracy target may ask for (issue 34; 0, the default:
+    /// the target refines the step only). With an accuracy target and a mesh estimate, the
+    /// target also applies to the mesh estimates of the `accuracy_on` outputs that converge in
+    /// N; when one is above ε·|q| the row is run again with 2N segments (its own step ladder),
+    /// and the run at N becomes the coarse partner of the estimate at 2N
+    /// ([`crate::run::assess`]). At most [`MAX_MESH_REFINEMENTS`].
+    #[serde(default)]
+    pub max_mesh_refinements: u32,
 }
 
 /// The partner mesh of the mesh error estimate (`integrator.mesh_error_estimate`).
@@ -192,6 +200,10 @@ impl MeshEstimate {
 
 /// The largest `integrator.max_refinements`: each halving doubles the cost of the row.
 pub(crate) const MAX_REFINEMENTS: u32 = 10;
+
+/// The largest `integrator.max_mesh_refinements`: each doubling of the segments costs about
+/// four runs (twice the nodes at half the automatic step).
+pub(crate) const MAX_MESH_REFINEMENTS: u32 = 4;
 
 fn default_accuracy_on() -> Vec<String> {
     vec!["delta_apoapse_m".into(), "peak_strain_pass".into()]
@@ -238,6 +250,7 @@ impl Default for IntegratorSpec {
             accuracy_on: default_accuracy_on(),
             max_refinements: default_max_refinements(),
             mesh_error_estimate: MeshEstimate::None,
+            max_mesh_refinements: 0,
         }
     }
 }
@@ -353,6 +366,24 @@ impl IntegratorSpec {
                 format!("an integer from 0 to {MAX_REFINEMENTS} (each halving doubles the cost)"),
             ));
         }
+        if self.max_mesh_refinements > MAX_MESH_REFINEMENTS {
+            return Err(SpecError::new(
+                "integrator.max_mesh_refinements",
+                self.max_mesh_refinements,
+                format!(
+                    "an integer from 0 to {MAX_MESH_REFINEMENTS} (each doubling of the segments costs ~4x)"
+                ),
+            ));
+        }
+        if self.max_mesh_refinements > 0
+            && (self.accuracy == 0.0 || self.mesh_error_estimate == MeshEstimate::None)
+        {
+            return Err(SpecError::new(
+                "integrator.max_mesh_refinements",
+                self.max_mesh_refinements,
+                "0 unless integrator.accuracy > 0 and integrator.mesh_error_estimate is \"coarse\" or \"fine\" (the mesh target needs both)",
+            ));
+        }
         if self.accuracy > 0.0 && self.accuracy_on.is_empty() {
             return Err(SpecError::new(
                 "integrator.accuracy_on",
@@ -366,6 +397,12 @@ impl IntegratorSpec {
     /// Whether the run estimates its error (`error_estimate`, or an accuracy target).
     pub(crate) fn estimates_error(&self) -> bool {
         self.error_estimate || self.accuracy > 0.0
+    }
+
+    /// Whether the accuracy target applies to the mesh estimate too (a target and a mesh
+    /// estimate; [`IntegratorSpec::max_mesh_refinements`]).
+    pub(crate) fn mesh_target(&self) -> bool {
+        self.accuracy > 0.0 && self.mesh_error_estimate != MeshEstimate::None
     }
 
     /// The accuracy target, when one is set (`accuracy > 0`).
