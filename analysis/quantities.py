@@ -54,6 +54,7 @@ WHOLE_PEAK = "peak_strain"
 PASS_SLACK = "slack_events_pass"
 WHOLE_SLACK = "slack_events"
 ERROR_SUFFIX = "_error_est"
+MESH_ERROR_SUFFIX = "_mesh_error_est"
 SPREAD_SUFFIX = "_spread"
 
 #: Numerical settings: a design is the same design at any of their values.  When a
@@ -130,6 +131,24 @@ def error_column(q: str) -> str:
 
 def spread_column(q: str) -> str:
     return f"{q}{SPREAD_SUFFIX}"
+
+
+def mesh_error_column(q: str) -> str:
+    """The mesh (segment-count) error estimate of q (issue 34; null where q does not
+    converge in N)."""
+    return f"{q}{MESH_ERROR_SUFFIX}"
+
+
+def total_error(frame_columns, q: str) -> pl.Expr | None:
+    """|step estimate| + |mesh estimate| of q, each counted where present (the row's total
+    error bar, docs/accuracy.md); null where the row has neither; None when the table has
+    no estimate column of q."""
+    parts = [c for c in (error_column(q), mesh_error_column(q)) if c in frame_columns]
+    if not parts:
+        return None
+    cols = [pl.col(c).cast(pl.Float64).fill_nan(None).abs() for c in parts]
+    none = pl.all_horizontal([c.is_null() for c in cols])
+    return pl.when(none).then(None).otherwise(pl.sum_horizontal([c.fill_null(0.0) for c in cols]))
 
 
 def survival_strain_columns(columns: Iterable[str]) -> list[str]:

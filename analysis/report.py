@@ -64,7 +64,8 @@ Figures (file names):
 
 Error estimates (issue 15): where a plotted column ``y`` has ``{y}_error_est``, the
 strain / Δ apoapse / slack plots draw black error bars (the run's estimate; for grouped x
-the median estimate at that x on the median; the legend gives the median estimate / |y|),
+the median estimate at that x on the median; the legend gives the median estimate / |y|;
+with ``{y}_mesh_error_est`` too the bar is the row's total, step + mesh, issue 34),
 and where it has ``{y}_spread`` a hatched band of ± half the spread over the periapse
 replicas.  The heat map's cells add ± the estimate of their max run and are outlined
 orange dotted when only the error bar reaches the limit (undecided).  Figures against a
@@ -489,8 +490,14 @@ def accuracy_summary(runs: pl.DataFrame, meta: dict) -> dict:
         ecol, scol = qn.error_column(q), qn.spread_column(q)
         if ecol not in ok.columns and scol not in ok.columns:
             continue
-        row = {"quantity": q, "estimates": 0, "rel_error": None, "rel_spread": None, "rel_discretisation": None}
+        row = {"quantity": q, "estimates": 0, "rel_error": None, "rel_spread": None, "rel_discretisation": None,
+               "rel_mesh_error": None}
         absq = pl.col(q).cast(pl.Float64).abs()
+        mcol = qn.mesh_error_column(q)
+        if mcol in ok.columns:
+            rel = ok.select((pl.col(mcol).cast(pl.Float64).abs() / absq).alias("r")).get_column("r")
+            rel = rel.filter(rel.is_finite())
+            row["rel_mesh_error"] = float(rel.median()) if rel.len() else None
         if ecol in ok.columns:
             rel = ok.select((pl.col(ecol).cast(pl.Float64).abs() / absq).alias("r")).get_column("r")
             rel = rel.filter(rel.is_finite())
@@ -803,10 +810,14 @@ def draw_against(
         color = _COLORS[i % len(_COLORS)]
         yf, _ = display_scale(ycol, units)
         ecol, scol = qn.error_column(ycol), qn.spread_column(ycol)
-        has_err, has_spread = _has_values(sub, ecol), _has_values(sub, scol)
+        has_mesh = _has_values(sub, qn.mesh_error_column(ycol))
+        has_err, has_spread = _has_values(sub, ecol) or has_mesh, _has_values(sub, scol)
+        # the row's total error bar: step estimate + mesh estimate where the table has both
+        total = qn.total_error(sub.columns, ycol) if has_err else None
+        what_err = "error estimate (step + mesh)" if has_mesh else "error estimate"
         part = sub.filter(pl.col(ycol).is_not_null()).with_columns(
+            ((total * yf) if total is not None else pl.lit(None, pl.Float64)).alias("__e"),
             (pl.col(ycol).cast(pl.Float64) * yf).alias("__y"),
-            ((pl.col(ecol).cast(pl.Float64) * yf).abs() if has_err else pl.lit(None, pl.Float64)).alias("__e"),
             ((pl.col(scol).cast(pl.Float64) * yf).abs() if has_spread else pl.lit(None, pl.Float64)).alias("__s"),
         ).filter(pl.col("__y").is_not_nan()).with_columns(pl.col("__e", "__s").fill_nan(None))
         if part.height == 0:
@@ -827,7 +838,7 @@ def draw_against(
                 es = part.get_column("__e").fill_null(np.nan).to_numpy()
                 m = np.isfinite(es)
                 ax.errorbar(xs[m], ys[m], yerr=es[m], fmt="none", ecolor=color, alpha=0.5, elinewidth=0.8,
-                            label=f"{label}: ± error estimate{err_note}")
+                            label=f"{label}: ± {what_err}{err_note}")
             continue
         grouped = (
             part.group_by("__x")
@@ -860,7 +871,7 @@ def draw_against(
                             linewidth=0.0, alpha=0.6, label=f"{label}: {what} (periapse replicas){spread_note}")
         if has_err and np.isfinite(gerr).any():
             m = np.isfinite(gerr)
-            what = "median ± median error estimate" if several else "± error estimate"
+            what = f"median ± median {what_err}" if several else f"± {what_err}"
             ax.errorbar(gx[m], med[m], yerr=gerr[m], fmt="none", ecolor="black", elinewidth=1.2, capsize=4,
                         label=f"{label}: {what}{err_note}")
     if hline is not None:
@@ -1520,7 +1531,9 @@ def accuracy_section(runs: pl.DataFrame, meta: dict) -> list[str]:
         lines += [
             *([""] if len(lines) > 2 else []),
             "Medians over the ok runs of the per-run ratios: error estimate / |q| (`q_error_est`, "
-            "Richardson), chaotic spread / |q| (`q_spread`, periapse replicas) and, per physical "
+            "Richardson in the step), mesh error estimate / |q| (`q_mesh_error_est`, Richardson in "
+            "the segment length; – where q does not converge in N or the table has none), chaotic "
+            "spread / |q| (`q_spread`, periapse replicas) and, per physical "
             "design, (max − min over its numerical settings) / median |q| (discretisation). Where "
             "the spread is much larger than the estimate the quantity is chaotic, not inaccurate.",
             "",
@@ -1531,11 +1544,13 @@ def accuracy_section(runs: pl.DataFrame, meta: dict) -> list[str]:
             if o["rel_spread"] is not None and o["rel_error"] is not None and o["rel_spread"] > 10 * o["rel_error"]:
                 note = "chaotic (spread ≫ estimate)"
             rows.append([f"`{o['quantity']}`", str(o["estimates"]), _pct(o["rel_error"]),
+                         _pct(o["rel_mesh_error"]) if o["rel_mesh_error"] is not None else "–",
                          _pct(o["rel_spread"]),
                          o["rel_discretisation"] if isinstance(o["rel_discretisation"], str)
                          else _pct(o["rel_discretisation"]), note])
         lines.append(_md_table(
-            ["quantity", "rows with a value and an estimate", "median error est. / abs(q)", "median spread / abs(q)",
+            ["quantity", "rows with a value and an estimate", "median error est. / abs(q)",
+             "median mesh error est. / abs(q)", "median spread / abs(q)",
              "median discretisation spread / abs(q)", "note"], rows,
         ))
     return lines

@@ -112,7 +112,7 @@ def test_accuracy_section_of_index(acc_campaign):
     index = (acc_campaign / "plots" / "index.md").read_text()
     assert "accuracy target met (`accuracy_met`): 38 of 40 rows (not met: 1, no value: 1)" in index
     assert "needed refinements (`refinements` > 0): 20 of 40 rows" in index
-    assert "| `delta_apoapse_m` | 39 | 0.1 % | 0.2 % |" in index
+    assert "| `delta_apoapse_m` | 39 | 0.1 % | – | 0.2 % |" in index
 
 
 def _capture_axes(monkeypatch):
