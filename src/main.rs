@@ -111,7 +111,6 @@ fn dispatch(cmd: Command) -> Result<u8, Error> {
                 accuracy: true,
                 spread: true,
                 mesh: true,
-                mesh_target: true,
                 heating: true,
             };
             print!(

@@ -140,7 +140,7 @@ impl Columns for Option<Assessment> {
         if layout.accuracy {
             out.push(Value::Bool(a.and_then(|a| a.accuracy_met).unwrap_or(false)));
             out.push(Value::U64(a.map_or(0, |a| u64::from(a.refinements))));
-            if layout.mesh_target {
+            if mesh_target(layout) {
                 let met = a.and_then(|a| a.step_mesh_met);
                 out.push(Value::Bool(met.is_some_and(|m| m.0)));
                 out.push(Value::Bool(met.is_some_and(|m| m.1)));
@@ -161,6 +161,13 @@ impl Part for Option<Assessment> {
     fn blank() -> Self {
         None
     }
+}
+
+/// Whether the accuracy target applies to the mesh estimate too (a target and a mesh
+/// estimate, `integrator.max_mesh_refinements`): the columns `step_accuracy_met`,
+/// `mesh_accuracy_met`, `mesh_refinements` and `segments_run`.
+fn mesh_target(layout: &SummaryLayout) -> bool {
+    layout.accuracy && layout.mesh
 }
 
 /// The assessment columns of `layout`, in order.
@@ -205,7 +212,7 @@ pub fn assessment_specs(layout: &SummaryLayout) -> Vec<ColumnSpec> {
             "1",
             "step halvings the accuracy target took (dt_s is the step settled on)",
         ));
-        if layout.mesh_target {
+        if mesh_target(layout) {
             out.push(ColumnSpec::new(
                 "step_accuracy_met",
                 DType::Bool,

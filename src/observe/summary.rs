@@ -137,9 +137,6 @@ pub struct SummaryLayout {
     pub spread: bool,
     /// `q_mesh_error_est` columns (`integrator.mesh_error_estimate` not `none`).
     pub mesh: bool,
-    /// `step_accuracy_met`, `mesh_accuracy_met`, `mesh_refinements` and `segments_run`: an
-    /// accuracy target with a mesh estimate.
-    pub mesh_target: bool,
     /// The heating columns (an atmosphere and `[heating] model = "passive"`).
     pub heating: bool,
 }

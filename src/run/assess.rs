@@ -152,21 +152,27 @@ pub(crate) fn mesh_partner_segments(mesh: MeshEstimate, segments: u32) -> Option
     }
 }
 
-/// The mesh partner of `scene` at refinement level `level`: the scene's spec with the partner's
-/// segment count ([`mesh_partner_segments`]), built anew (masses, initial state and automatic
-/// step follow the mesh; a fixed `integrator.dt_s` is scaled by N/N′, so that Ω = ω_max·dt of the
-/// partner is the scene's), at the same refinement level; `None` when there is no partner or it
-/// does not build.
-fn mesh_partner(scene: &Scene, level: i32) -> Option<Scene> {
+/// `scene`'s spec with `m` segments, built anew (masses, initial state and automatic step
+/// follow the mesh; a fixed `integrator.dt_s` is scaled by N/m, so that Ω = ω_max·dt is the
+/// scene's); `None` when it does not build. The mesh partner and the mesh target's finer mesh.
+fn with_segments(scene: &Scene, m: u32) -> Option<Scene> {
     let n = scene.source.tether.segments;
-    let m = mesh_partner_segments(AssessSettings::of(&scene.source).mesh, n)?;
     let mut spec = scene.source.clone();
     spec.tether.segments = m;
     if let Some(dt) = spec.integrator.dt_s {
         spec.integrator.dt_s = Some(dt * f64::from(n) / f64::from(m));
     }
+    Scene::build(&spec).ok()
+}
+
+/// The mesh partner of `scene` at refinement level `level`: [`with_segments`] at the partner's
+/// segment count ([`mesh_partner_segments`]), at the same refinement level; `None` when there
+/// is no partner or it does not build.
+fn mesh_partner(scene: &Scene, level: i32) -> Option<Scene> {
+    let n = scene.source.tether.segments;
+    let m = mesh_partner_segments(AssessSettings::of(&scene.source).mesh, n)?;
     // (Run with `run_single`: a partner is never assessed itself.)
-    let mut s = Scene::build(&spec).ok()?;
+    let mut s = with_segments(scene, m)?;
     s.source.output.timeseries_every = 0;
     Some(at_level(&s, level.max(0)))
 }
@@ -391,18 +397,6 @@ fn assess_step(
     }
 }
 
-/// `scene` with twice its segments, built anew like a mesh partner ([`mesh_partner`]) but kept
-/// whole (its time series, when asked for, is the row's); `None` when it does not build.
-fn doubled_mesh(scene: &Scene) -> Option<Scene> {
-    let n = scene.source.tether.segments;
-    let mut spec = scene.source.clone();
-    spec.tether.segments = n.checked_mul(2)?;
-    if let Some(dt) = spec.integrator.dt_s {
-        spec.integrator.dt_s = Some(dt / 2.0);
-    }
-    Scene::build(&spec).ok()
-}
-
 /// The chaotic spread of the reported run `reported` of `scene` at step level `level` over
 /// `a.replicas` re-runs with the periapse moved (module docs); NaN when one fails.
 fn replica_spread(
@@ -496,7 +490,8 @@ pub(crate) fn run_assessed(scene: &Scene, ws: &mut Workspace) -> RunOutput {
         if mesh_met == Some(false)
             && reported.outcome.status == Status::Ok
             && mesh_refinements < a.max_mesh_refinements
-            && let Some(finer) = doubled_mesh(&current)
+            // The finer mesh keeps its time series (when asked for): it is the row's.
+            && let Some(finer) = n.checked_mul(2).and_then(|m| with_segments(&current, m))
         {
             coarser = Some((n, step.reported.summary));
             current = std::borrow::Cow::Owned(finer);

@@ -399,12 +399,6 @@ impl IntegratorSpec {
         self.error_estimate || self.accuracy > 0.0
     }
 
-    /// Whether the accuracy target applies to the mesh estimate too (a target and a mesh
-    /// estimate; [`IntegratorSpec::max_mesh_refinements`]).
-    pub(crate) fn mesh_target(&self) -> bool {
-        self.accuracy > 0.0 && self.mesh_error_estimate != MeshEstimate::None
-    }
-
     /// The accuracy target, when one is set (`accuracy > 0`).
     pub(crate) fn accuracy_target(&self) -> Option<f64> {
         (self.accuracy > 0.0).then_some(self.accuracy)

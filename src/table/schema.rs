@@ -24,7 +24,6 @@ impl SummaryLayout {
             accuracy: spec.integrator.accuracy_target().is_some(),
             spread: spec.run.sensitivity_replicas > 0,
             mesh: spec.integrator.mesh_error_estimate != crate::stepper::config::MeshEstimate::None,
-            mesh_target: spec.integrator.mesh_target(),
             heating: spec.heats(),
         }
     }
