@@ -7,7 +7,7 @@
 #   OUT  output directory; gets one subdirectory per scene or campaign
 # Ready campaigns: ci_small, trade_study, monte_carlo, stability and every spec under
 # campaigns/stability/ (campaign), tether_mass (size); ready scenes: paper_benchmark,
-# paper_aerobraking, stiff (run). --with-10k adds paper_10k (10 000 runs at 32 segments, ~20 min on 2 cores).
+# paper_aerobraking, stiff (run). --with-10k adds paper_10k (10 000 runs at 32 segments, ~20 min on 2 cores by `aerotether check`'s estimate).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=$(realpath "$1"); out=$2; shift 2
