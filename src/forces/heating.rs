@@ -186,9 +186,12 @@ pub struct ThermalStep {
     pub radiated: f64,
 }
 
-/// Relative size of the last Newton update of [`Wire::implicit_solve`]: the error it
-/// leaves is of its square's order.
-const NEWTON_STOP: f64 = 1e-9;
+/// Relative size of the last Newton update of [`Wire::implicit_solve`]. For
+/// `f(Y) = m′c·Y + k·Y⁴ − b` Newton's error obeys `e' ≤ f''/(2f')·e² ≤ 1.5 e²/Y`, and the last
+/// update is the error before it, so stopping after an update of at most 1e-5·Y leaves at most
+/// 1.5e-10·Y (1.5e-7 K at 1000 K, five orders below the default `heating.tolerance_k`). The
+/// heat balance does not depend on it ([`Wire::step`] forms T₁ from the energies).
+const NEWTON_STOP: f64 = 1e-5;
 
 /// γ = 1 − 1/√2 of the two-stage L-stable SDIRK scheme (Alexander 1977).
 const SDIRK_GAMMA: f64 = 1.0 - std::f64::consts::FRAC_1_SQRT_2;
@@ -283,8 +286,8 @@ impl Wire {
     /// lands at such a point (at most `b/m′c`). `guess` (the stage's start) is used when
     /// positive: a step is a small change, so the first iterate is already close. The
     /// iteration stops after an update of at most [`NEWTON_STOP`]·Y: convergence is quadratic,
-    /// so the iterate it leaves is at rounding level (and the step's heat balance does not
-    /// depend on it: [`Wire::step`] forms T₁ from the energies).
+    /// so the iterate it leaves is within 1.5e-10·Y of the root (and the step's heat balance
+    /// does not depend on it: [`Wire::step`] forms T₁ from the energies).
     fn implicit_solve(&self, k: f64, b: f64, guess: f64) -> f64 {
         let c = self.heat_capacity;
         let mut y = if guess > 0.0 && guess.is_finite() {
@@ -329,7 +332,10 @@ impl Wire {
         // Stage 2 at t₀ + h: C(Y₂ − T₀) = h((1 − γ) f₁ + γ (q₁ − a(Y₂⁴ − T_bg⁴))).
         let known = c * t0 + h * (1.0 - g) * f1 + g * h * (q1 + a * tb4);
         let (absorbed, radiated) = if known > 0.0 {
-            let y2 = self.implicit_solve(g * h * a, known, y1);
+            // Stage 2 starts from stage 1's line extended to t₀ + h (T₀ + h·f₁/m′c), a
+            // first-order guess where Y₁ itself is off by the whole step's remaining change.
+            let guess = t0 + (y1 - t0) / g;
+            let y2 = self.implicit_solve(g * h * a, known, if guess > 0.0 { guess } else { y1 });
             (
                 h * ((1.0 - g) * q_g + g * q1),
                 h * a * ((1.0 - g) * (y1.powi(4) - tb4) + g * (y2.powi(4) - tb4)),
