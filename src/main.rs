@@ -112,6 +112,7 @@ fn dispatch(cmd: Command) -> Result<u8, Error> {
                 spread: true,
                 mesh: true,
                 heating: true,
+                aerobraking: false,
             };
             print!(
                 "\nAssessment columns, at the end of the row when the scene asks for them \
@@ -121,6 +122,20 @@ fn dispatch(cmd: Command) -> Result<u8, Error> {
                  integrator.mesh_error_estimate: mesh_error_est; run.sensitivity_replicas: \
                  spread; docs/accuracy.md):\n\n{}",
                 table::schema::markdown(&table::schema::assessment_specs(&all))
+            );
+            use aerotether::observe::passes::CampaignRecord;
+            let multi = SummaryLayout {
+                aerobraking: true,
+                ..Default::default()
+            };
+            print!(
+                "\nMulti-pass columns, before the assessment columns when the scene has [aerobraking] \
+                 (docs/aerobraking.md):\n\n{}\nThe passes table (passes/part-*.parquet; \
+                 passes.parquet of aerotether run), one row per pass:\n\n{}",
+                table::schema::markdown(&<CampaignRecord as aerotether::column::Columns>::specs(
+                    &multi
+                ),),
+                table::schema::markdown(&aerotether::observe::passes::PassRow::specs())
             );
             Ok(0)
         }
@@ -202,8 +217,19 @@ fn cmd_run(a: &RunArgs) -> Result<u8, Error> {
         let p = out.join("timeseries.parquet");
         table::write_parquet(&p, &tt, &meta).map_err(|e| Error::io("write", &p, e))?;
     }
+    if let Some(rows) = &output.passes {
+        let mut pt = table::Table::new(aerotether::observe::passes::PassRow::specs());
+        for r in rows {
+            pt.push_row(r.values(0));
+        }
+        let p = out.join("passes.parquet");
+        table::write_parquet(&p, &pt, &meta).map_err(|e| Error::io("write", &p, e))?;
+    }
     if !quiet {
         print_summary(s, &scene);
+        if output.passes.is_some() {
+            print_campaign(&s.campaign);
+        }
         eprintln!("wrote {}", summary.display());
     }
     Ok(if s.outcome.status == aerotether::run::Status::Ok {
@@ -211,6 +237,31 @@ fn cmd_run(a: &RunArgs) -> Result<u8, Error> {
     } else {
         3
     })
+}
+
+fn print_campaign(c: &aerotether::observe::passes::CampaignRecord) {
+    println!(
+        "aerobraking campaign   {} passes in {:.2} days: {}; drag dv {:.2} m/s, manoeuvres {:.2} m/s (final raise {:.2})",
+        c.passes,
+        c.days,
+        c.end.as_str(),
+        c.drag_delta_v,
+        c.manoeuvre_delta_v,
+        c.final_raise_delta_v
+    );
+    println!(
+        "campaign benefit       propellant saved {:.1} kg, mass benefit {:.1} kg; worst pass strain {:.5}, temperature {:.1} K",
+        c.propellant_saved, c.mass_benefit, c.worst_pass_peak_strain, c.worst_pass_peak_temperature
+    );
+    if !c.corridor_hit_rate.is_nan() || c.walk_in_passes > 0 {
+        println!(
+            "corridor               walk-in {} passes, then hit rate {:.3} ({} violations); probe lowest altitude spread {:.2} km",
+            c.walk_in_passes,
+            c.corridor_hit_rate,
+            c.corridor_violations,
+            c.min_probe_altitude_spread / 1e3
+        );
+    }
 }
 
 fn print_summary(s: &aerotether::run::RunSummary, scene: &Scene) {

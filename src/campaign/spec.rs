@@ -771,8 +771,17 @@ fn apply_set(spec: &CampaignSpec, base: &LoadedBase) -> Result<FixedBase, SpecEr
     } else {
         "base_scene"
     };
-    let full_base = toml::Value::try_from(&base.spec)
+    let mut full_base = toml::Value::try_from(&base.spec)
         .map_err(|e| SpecError::parse(format!("{base_key}: {e}")))?;
+    // An optional section the base leaves out still types its keys (integers stay integers).
+    if let Some(t) = full_base.as_table_mut()
+        && !t.contains_key("aerobraking")
+    {
+        t.insert(
+            "aerobraking".into(),
+            crate::observe::aerobraking::AerobrakingSpec::typing_reference(),
+        );
+    }
     let mut fixed = Vec::new();
     flatten("", &spec.set, &mut fixed);
     // `"run.duration_s"` and `[set.run] duration_s` are one key written twice.
@@ -791,9 +800,10 @@ fn apply_set(spec: &CampaignSpec, base: &LoadedBase) -> Result<FixedBase, SpecEr
         if let Err(e) = try_override(&base.value, path, v.clone()) {
             match e {
                 None => return Err(unknown_path(&key, path, &full_base)),
-                // Cross-field errors (start = "true-anomaly" without the anomaly) may be
-                // fixed by another `set` entry; the combined check below reports them.
-                Some(e) if !e.key.is_empty() => {}
+                // Cross-field errors (start = "true-anomaly" without the anomaly) and a new
+                // section's missing keys ("aerobraking.corridor.low" before its quantity) may
+                // be fixed by another `set` entry; the combined check below reports them.
+                Some(e) if !e.key.is_empty() || e.allowed.contains("missing field") => {}
                 Some(e) => return Err(scene_error(&key, v, e)),
             }
         }

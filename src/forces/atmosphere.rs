@@ -120,6 +120,18 @@ impl Atmosphere {
         Self::new(planet, Profile::Exponential(e), None, e.limit_altitude)
     }
 
+    /// The same atmosphere with every density times `factor` (> 0): a pass's density
+    /// dispersion (`aerobraking.pass_density_sigma`, [`crate::run::aerobraking`]). The scale
+    /// heights, the limit and the perturbation field are unchanged.
+    pub(crate) fn scaled(&self, factor: f64) -> Self {
+        let mut out = self.clone();
+        match &mut out.profile {
+            Profile::Exponential(e) => e.rho0 *= factor,
+            Profile::Table(t) => t.scale(factor),
+        }
+        out
+    }
+
     /// Whether `x` may be inside the atmosphere (a necessary condition, no square root).
     #[inline]
     pub fn may_be_inside(&self, x: &V3) -> bool {

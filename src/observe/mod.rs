@@ -23,12 +23,14 @@
 //! [`RunObservers`] calls them in a fixed order after every step (pass window, strain, probe,
 //! surface, energy, time series), so a run's row does not depend on how it was integrated.
 
+pub mod aerobraking;
 pub mod energy;
 pub mod estimated;
 pub mod guards;
 pub mod heating;
 pub mod orbit;
 pub mod pass;
+pub mod passes;
 pub mod peak;
 pub mod probe;
 pub mod strain;
@@ -78,6 +80,9 @@ pub struct RunSummary {
     /// The integrator's work: steps, step, corrector passes, counters, wall time
     /// ([`work`]).
     pub work: work::WorkRecord,
+    /// The totals of a multi-pass run ([`passes`]; columns when the layout has
+    /// `[aerobraking]`).
+    pub campaign: passes::CampaignRecord,
     /// The run's own error estimate, accuracy target and chaotic spread, when the scene asked
     /// for them ([`crate::run::assess`]; columns in [`estimated`]).
     pub assessment: Option<Assessment>,
@@ -155,6 +160,7 @@ parts!(
     energy: energy::EnergyRecord,
     attitude: orbit::AttitudeRecord,
     work: work::WorkRecord,
+    campaign: passes::CampaignRecord,
     assessment: Option<Assessment>,
 );
 
@@ -326,6 +332,7 @@ impl RunObservers {
     /// node below the surface) stops the run before its first step.
     pub fn start(&mut self, s: &Sample<'_>) -> Result<(), Stop> {
         let results = [
+            self.work.start(s),
             self.strain.start(s),
             self.probe.start(s),
             self.energy.start(s),

@@ -139,6 +139,8 @@ pub struct SummaryLayout {
     pub mesh: bool,
     /// The heating columns (an atmosphere and `[heating] model = "passive"`).
     pub heating: bool,
+    /// The campaign totals of a multi-pass run (`[aerobraking]`, issue 31).
+    pub aerobraking: bool,
 }
 
 impl SummaryLayout {

@@ -13,9 +13,16 @@ pub(crate) struct WorkObserver {
     iterations_sum: u64,
     iterations_max: u64,
     evaluations_sum: u64,
+    /// The step count at the start (0 for a run; a pass of a multi-pass run starts later).
+    first_step: u64,
 }
 
 impl Observer for WorkObserver {
+    fn start(&mut self, s: &Sample<'_>) -> Result<(), Stop> {
+        self.first_step = s.step;
+        Ok(())
+    }
+
     /// Counts the work of one step (never stops the run; called first, so that a step a
     /// guard stops after is counted).
     fn after_step(&mut self, s: &Sample<'_>) -> Result<(), Stop> {
@@ -26,15 +33,16 @@ impl Observer for WorkObserver {
     }
 
     fn finish(&self, last: &Sample<'_>, out: &mut RunSummary) {
+        let steps = last.step - self.first_step;
         let per_step = |sum: u64| {
-            if last.step > 0 {
-                sum as f64 / last.step as f64
+            if steps > 0 {
+                sum as f64 / steps as f64
             } else {
                 0.0
             }
         };
         let w = &mut out.work;
-        w.steps = last.step;
+        w.steps = steps;
         w.corrector_iterations_mean = per_step(self.iterations_sum);
         w.corrector_iterations_max = self.iterations_max;
         w.force_evaluations_per_step = per_step(self.evaluations_sum);

@@ -9,6 +9,7 @@
 //! ([`retry`]). A scene that asks for an error estimate, an accuracy target or chaotic-spread
 //! replicas runs several times ([`assess`]).
 
+pub mod aerobraking;
 pub mod assess;
 pub mod retry;
 
@@ -32,6 +33,8 @@ pub struct RunOutput {
     pub summary: RunSummary,
     /// The time series, when the scene asked for one.
     pub timeseries: Option<TimeSeries>,
+    /// The passes of a multi-pass run (`[aerobraking]`; `None` for a single pass).
+    pub passes: Option<Vec<crate::observe::passes::PassRow>>,
 }
 
 /// Runs a scene to its end time with a reusable workspace: one run, or the runs of its
@@ -47,6 +50,9 @@ pub fn run_scene(scene: &Scene, ws: &mut Workspace) -> RunOutput {
 /// Runs a scene once at its own step, ignoring any assessment it asks for (the
 /// work-precision and convergence reports, which vary the step themselves).
 pub fn run_single(scene: &Scene, ws: &mut Workspace) -> RunOutput {
+    if let Some(a) = &scene.source.aerobraking {
+        return aerobraking::run(scene, a, ws);
+    }
     match (&scene.gravity, &scene.drag) {
         (GravityChoice::PointMass(g), None) => run_with(scene, g, &NoAero, ws),
         (GravityChoice::PointMass(g), Some(d)) => run_with(scene, g, d, ws),
@@ -240,5 +246,6 @@ fn drive<S: Stepper>(
     RunOutput {
         summary,
         timeseries,
+        passes: None,
     }
 }

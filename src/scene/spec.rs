@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::SpecError;
 use crate::input::deserialize_at;
 pub use crate::mission::MissionSpec;
+pub use crate::observe::aerobraking::AerobrakingSpec;
 pub use crate::observe::energy::EnergySettings;
 pub use crate::observe::heating::{HeatingModel, HeatingSettings};
 pub use crate::observe::pass::{MAX_SNAP_WINDOWS, PassSettings};
@@ -54,6 +55,10 @@ pub struct SceneSpec {
     /// The mission the tether replaces a burn of (propellant equivalence).
     #[serde(default)]
     pub mission: MissionSpec,
+    /// A whole aerobraking campaign in one run (issue 31; absent: one pass,
+    /// [`crate::run::aerobraking`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub aerobraking: Option<AerobrakingSpec>,
 }
 
 /// Planet constants; every value defaults to the preset's.
@@ -746,7 +751,21 @@ impl SceneSpec {
         self.validate_orbit()?;
         self.integrator.validate()?;
         self.validate_run()?;
-        self.mission.validate()
+        self.mission.validate()?;
+        if let Some(a) = &self.aerobraking {
+            let i = &self.integrator;
+            let assessed = i.estimates_error()
+                || i.accuracy_target().is_some()
+                || i.mesh_error_estimate != crate::stepper::config::MeshEstimate::None
+                || self.run.sensitivity_replicas > 0;
+            a.validate(
+                self.heats(),
+                self.atmosphere.model != AtmosphereModel::None,
+                assessed,
+                self.output.timeseries_every > 0,
+            )?;
+        }
+        Ok(())
     }
 
     /// `[planet]`, `[atmosphere]`, `[orbiter]` and `[probe]`.

@@ -25,6 +25,7 @@ impl SummaryLayout {
             spread: spec.run.sensitivity_replicas > 0,
             mesh: spec.integrator.mesh_error_estimate != crate::stepper::config::MeshEstimate::None,
             heating: spec.heats(),
+            aerobraking: spec.aerobraking.is_some(),
         }
     }
 }

@@ -218,6 +218,14 @@ pub struct Table {
 }
 
 impl Table {
+    /// Multiplies every density by `factor` (the log-linear interpolation of the scaled nodes
+    /// is the scaled interpolation; the slopes are unchanged).
+    pub(crate) fn scale(&mut self, factor: f64) {
+        for d in &mut self.density {
+            *d *= factor;
+        }
+    }
+
     /// The profile of `data` scaled by `density_scale` and shifted up by `shift` [m].
     pub fn new(data: &ProfileData, density_scale: f64, shift: f64) -> Table {
         let altitude: Vec<f64> = data.rows.iter().map(|r| r.altitude).collect();
