@@ -29,7 +29,7 @@ use super::expand::{RunParams, expand};
 use super::idset::{IdSet, Todo};
 use super::pool::{WorkerPool, thread_count};
 use super::shard::Shard;
-use super::sink::{PartWriter, RUNS_DIR, RowSink, part_metadata};
+use super::sink::{PASSES_DIR, PartWriter, RUNS_DIR, RowSink, RunRows, part_metadata};
 use super::spec::Campaign;
 use super::{meta, resume};
 use crate::error::Error;
@@ -181,14 +181,14 @@ fn injected_panic(run_id: u64) {
 }
 
 /// Expands, builds and runs one run; the row in the campaign's column order.
-pub(crate) fn run_one(c: &Campaign, run_id: u64, ws: &mut Workspace) -> Vec<Value> {
+pub(crate) fn run_one(c: &Campaign, run_id: u64, ws: &mut Workspace) -> RunRows {
     let p = expand(c, run_id);
     let scene = match &p.spec {
         Ok(spec) => Scene::build(spec),
         Err(e) => Err(e.clone()),
     };
     match scene {
-        Err(e) => status_row(c, &p, STATUS_INVALID, &e.to_string()),
+        Err(e) => status_row(c, &p, STATUS_INVALID, &e.to_string()).into(),
         Ok(_)
             if p.spec
                 .as_ref()
@@ -198,7 +198,7 @@ pub(crate) fn run_one(c: &Campaign, run_id: u64, ws: &mut Workspace) -> Vec<Valu
             let detail = "the run's integrator.error_estimate / integrator.accuracy / \
                           run.sensitivity_replicas differ from the base scene's, which shape \
                           the table's columns";
-            status_row(c, &p, STATUS_INVALID, detail)
+            status_row(c, &p, STATUS_INVALID, detail).into()
         }
         Ok(mut scene) => {
             injected_panic(run_id);
@@ -212,17 +212,23 @@ pub(crate) fn run_one(c: &Campaign, run_id: u64, ws: &mut Workspace) -> Vec<Valu
             ]);
             row.extend(p.cells);
             row.extend(summary_values(&out.summary, c.layout()));
-            row
+            let passes = out
+                .passes
+                .iter()
+                .flatten()
+                .map(|r| r.values(p.run_id))
+                .collect();
+            RunRows { row, passes }
         }
     }
 }
 
 /// The row of a run that panicked with `message` (its workspace is replaced by the pool): the
 /// run's parameters when it still expands, else the base scene's.
-pub(crate) fn panic_row(c: &Campaign, run_id: u64, message: &str) -> Vec<Value> {
+pub(crate) fn panic_row(c: &Campaign, run_id: u64, message: &str) -> RunRows {
     let detail = format!("run panicked: {message}");
     match catch_unwind(|| expand(c, run_id)) {
-        Ok(p) => status_row(c, &p, STATUS_PANIC, &detail),
+        Ok(p) => status_row(c, &p, STATUS_PANIC, &detail).into(),
         Err(_) => {
             let p = RunParams {
                 run_id,
@@ -236,7 +242,7 @@ pub(crate) fn panic_row(c: &Campaign, run_id: u64, message: &str) -> Vec<Value> 
                     .collect(),
                 spec: Ok(c.base_spec().clone()),
             };
-            status_row(c, &p, STATUS_PANIC, &detail)
+            status_row(c, &p, STATUS_PANIC, &detail).into()
         }
     }
 }
@@ -391,11 +397,15 @@ pub fn run_campaign(c: &Campaign, opts: &ExecOptions) -> Result<Outcome, Error> 
             }
             outcome.already_done = present;
             // Numbering continues after every name this shard ever used, leftovers included.
-            let first_seq = resume::next_seq(&runs, shard)?;
+            let mut first_seq = resume::next_seq(&runs, shard)?;
+            if c.layout().aerobraking {
+                // Nor a name a passes file ever had (an orphan's, removed below).
+                first_seq = first_seq.max(resume::next_seq(&dir.join(PASSES_DIR), shard)?);
+            }
             meta::prepare_dir(dir, c)?;
             outcome.removed_tmp = resume::remove_stale_tmp(&runs, shard)?;
             let todo = Todo::new(shard, c.run_count(), scan.ids.into_seen());
-            let writer = PartWriter::new(
+            let mut writer = PartWriter::new(
                 &runs,
                 shard,
                 first_seq,
@@ -403,6 +413,11 @@ pub fn run_campaign(c: &Campaign, opts: &ExecOptions) -> Result<Outcome, Error> 
                 c.columns().to_vec(),
                 part_metadata(c.spec_hash(), c.name(), shard),
             );
+            if c.layout().aerobraking {
+                let passes = dir.join(PASSES_DIR);
+                outcome.removed_tmp += resume::remove_orphan_passes(&passes, &runs, shard)?;
+                writer = writer.with_passes(&passes);
+            }
             return execute(c, opts, todo, RowSink::Parts(writer), outcome);
         }
     };
@@ -423,7 +438,7 @@ struct Written {
 /// is full or its first row is `flush_every` old, and reports progress. A write error sets
 /// `stop` (no new run starts) and the remaining rows are drained unwritten.
 fn write_rows(
-    rx: Receiver<Vec<Value>>,
+    rx: Receiver<RunRows>,
     mut sink: RowSink,
     status_col: usize,
     flush_every: Duration,
@@ -453,7 +468,7 @@ fn write_rows(
         }
         match rx.recv_timeout(wake.saturating_duration_since(now)) {
             Ok(row) => {
-                let status = match &row[status_col] {
+                let status = match &row.row[status_col] {
                     Value::Str(s) => s.clone(),
                     _ => String::new(),
                 };
@@ -514,7 +529,7 @@ fn execute(
     let flush_every = Duration::from_secs_f64(c.flush_seconds());
     let total = outcome.to_do;
     let start = Instant::now();
-    let (tx, rx) = sync_channel::<Vec<Value>>(4 * pool.threads() + 16);
+    let (tx, rx) = sync_channel::<RunRows>(4 * pool.threads() + 16);
 
     let written = std::thread::scope(|scope| {
         let (mode, name, every) = (opts.progress, c.name(), opts.plain_interval);

@@ -266,6 +266,32 @@ pub(crate) fn remove_stale_tmp(runs_dir: &Path, shard: Shard) -> Result<usize, E
     Ok(removed)
 }
 
+/// Removes this shard's files in a multi-pass campaign's `passes_dir` that have no runs part
+/// file of the same name in `runs_dir` (a kill between the two writes of a batch, whose runs
+/// are then run again) and its temporary leftovers; returns how many.
+pub(crate) fn remove_orphan_passes(
+    passes_dir: &Path,
+    runs_dir: &Path,
+    shard: Shard,
+) -> Result<usize, Error> {
+    let mut removed = 0;
+    if let Ok(entries) = std::fs::read_dir(passes_dir) {
+        for entry in entries.flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            if let Ok(Some((s, _))) = check_part_name(&name)
+                && s == shard
+                && (name.ends_with(".tmp") || !runs_dir.join(&name).exists())
+            {
+                std::fs::remove_file(entry.path()).map_err(|e| {
+                    Error::Io(format!("cannot remove {}: {e}", entry.path().display()))
+                })?;
+                removed += 1;
+            }
+        }
+    }
+    Ok(removed)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -16,6 +16,12 @@ use crate::table::{ColumnSpec, Table, Value, write_parquet};
 /// Sub-directory of the output directory that holds the part files.
 pub(crate) const RUNS_DIR: &str = "runs";
 
+/// Sub-directory of a multi-pass campaign's pass rows (`[aerobraking]`): one part file per runs
+/// part file, of the same name, written just before it, so that a runs part file under its
+/// final name always has its passes beside it; a passes file without its runs file (a kill
+/// between the two writes) is removed on resume ([`super::resume::remove_orphan_passes`]).
+pub(crate) const PASSES_DIR: &str = "passes";
+
 /// Name of part file `seq` of a shard.
 pub(crate) fn part_file_name(shard: Shard, seq: u64) -> String {
     format!("part-{}-{seq:06}.parquet", shard.tag())
@@ -72,6 +78,24 @@ pub(crate) fn part_metadata(spec_hash: &str, name: &str, shard: Shard) -> Vec<(S
     ]
 }
 
+/// What one run gives the writer: its row in the campaign's column order, and the rows of its
+/// passes for `passes/` (a multi-pass run's, `[aerobraking]`; none otherwise).
+pub(crate) struct RunRows {
+    /// The run table's row.
+    pub row: Vec<Value>,
+    /// The passes table's rows ([`crate::observe::passes::PassRow::values`]).
+    pub passes: Vec<Vec<Value>>,
+}
+
+impl From<Vec<Value>> for RunRows {
+    fn from(row: Vec<Value>) -> Self {
+        RunRows {
+            row,
+            passes: Vec::new(),
+        }
+    }
+}
+
 /// Where finished rows go.
 pub(crate) enum RowSink {
     /// Part files in a campaign directory.
@@ -83,10 +107,18 @@ pub(crate) enum RowSink {
 }
 
 impl RowSink {
-    /// Adds a row; returns whether the buffer reached its batch size.
-    pub fn push(&mut self, row: Vec<Value>) -> bool {
+    /// Adds a run's rows; returns whether the buffer reached its batch size.
+    pub(crate) fn push(&mut self, rows: RunRows) -> bool {
+        let RunRows { row, passes } = rows;
         match self {
-            RowSink::Parts(w) => w.push(row),
+            RowSink::Parts(w) => {
+                if let Some((_, t)) = &mut w.passes {
+                    for p in passes {
+                        t.push_row(p);
+                    }
+                }
+                w.push(row)
+            }
             RowSink::Memory(t) => {
                 t.push_row(row);
                 false
@@ -121,6 +153,8 @@ pub(crate) struct PartWriter {
     table: Table,
     metadata: Vec<(String, String)>,
     written: Vec<PathBuf>,
+    /// The passes directory and its buffered rows (a multi-pass campaign).
+    passes: Option<(PathBuf, Table)>,
 }
 
 impl PartWriter {
@@ -141,7 +175,15 @@ impl PartWriter {
             table: Table::new(columns),
             metadata,
             written: Vec::new(),
+            passes: None,
         }
+    }
+
+    /// Also writes the passes table ([`PASSES_DIR`]) into `passes_dir`.
+    pub(crate) fn with_passes(mut self, passes_dir: &Path) -> Self {
+        let table = Table::new(crate::observe::passes::PassRow::specs());
+        self.passes = Some((passes_dir.to_path_buf(), table));
+        self
     }
 
     /// Adds a row; returns whether a batch is full.
@@ -155,9 +197,14 @@ impl PartWriter {
         if self.table.is_empty() {
             return Ok(None);
         }
-        let path = self
-            .runs_dir
-            .join(part_file_name(self.shard, self.next_seq));
+        let name = part_file_name(self.shard, self.next_seq);
+        if let Some((dir, passes)) = &mut self.passes {
+            // Before the runs file: a runs file under its final name has its passes.
+            std::fs::create_dir_all(&*dir)?;
+            write_parquet(&dir.join(&name), passes, &self.metadata)?;
+            passes.clear();
+        }
+        let path = self.runs_dir.join(name);
         write_parquet(&path, &self.table, &self.metadata)?;
         self.next_seq += 1;
         self.table.clear();

@@ -216,7 +216,12 @@ impl Rows {
 
 /// Complete part files of a campaign directory.
 pub fn part_files(dir: &Path) -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = match std::fs::read_dir(dir.join("runs")) {
+    part_files_in(dir, "runs")
+}
+
+/// The part files of `dir/sub` (`runs`, or a multi-pass campaign's `passes`), sorted.
+pub fn part_files_in(dir: &Path, sub: &str) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = match std::fs::read_dir(dir.join(sub)) {
         Ok(e) => e
             .flatten()
             .map(|e| e.path())
@@ -230,8 +235,13 @@ pub fn part_files(dir: &Path) -> Vec<PathBuf> {
 
 /// Reads every part file of `dir`.
 pub fn read_rows(dir: &Path) -> Rows {
+    read_rows_in(dir, "runs")
+}
+
+/// Reads every part file of `dir/sub` (rows grouped by their first column, the run id).
+pub fn read_rows_in(dir: &Path, sub: &str) -> Rows {
     let mut out = Rows::default();
-    for f in part_files(dir) {
+    for f in part_files_in(dir, sub) {
         let builder = ParquetRecordBatchReaderBuilder::try_new(File::open(&f).unwrap()).unwrap();
         let cols: Vec<(String, DataType)> = builder
             .schema()
