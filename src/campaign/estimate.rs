@@ -50,6 +50,8 @@ pub struct Estimate {
     pub wall_seconds: Option<f64>,
     /// Threads assumed.
     pub threads: usize,
+    /// Whether the estimate is an upper bound (multi-pass runs, [`planned_steps`]).
+    pub upper_bound: bool,
 }
 
 fn scene_of(c: &Campaign, run_id: u64) -> Result<Scene, String> {
@@ -57,6 +59,16 @@ fn scene_of(c: &Campaign, run_id: u64) -> Result<Scene, String> {
     match p.spec {
         Ok(s) => Scene::build(&s).map_err(|e| e.to_string()),
         Err(e) => Err(e.to_string()),
+    }
+}
+
+/// The steps a run of `s` is planned to take: its `steps`, or for a multi-pass scene
+/// (`[aerobraking]`) an upper bound, `max_passes` periods of the start orbit (a campaign that
+/// reaches its target or loses its tether takes fewer; each pass's orbit is shorter).
+fn planned_steps(s: &Scene) -> u64 {
+    match &s.source.aerobraking {
+        Some(a) => (a.max_passes as f64 * (s.period / s.dt).ceil()).min(1e15) as u64,
+        None => s.steps,
     }
 }
 
@@ -70,7 +82,7 @@ pub fn estimate(c: &Campaign, threads: usize) -> Estimate {
         .filter(|&&id| id < n)
         .map(|&id| SampleScene {
             run_id: id,
-            scene: scene_of(c, id).map(|s| (s.nodes(), s.steps, s.dt)),
+            scene: scene_of(c, id).map(|s| (s.nodes(), planned_steps(&s), s.dt)),
         })
         .collect();
 
@@ -84,7 +96,7 @@ pub fn estimate(c: &Campaign, threads: usize) -> Estimate {
         let id = if k <= 1 { 0 } else { i * (n - 1) / (k - 1) };
         match scene_of(c, id) {
             Ok(s) => {
-                total += (s.nodes() as u64 * s.steps) as f64;
+                total += s.nodes() as f64 * planned_steps(&s) as f64;
                 valid += 1;
                 if calib_scene.is_none() {
                     calib_scene = Some((id, s));
@@ -100,10 +112,15 @@ pub fn estimate(c: &Campaign, threads: usize) -> Estimate {
     let total_node_steps = mean * n as f64 * (valid as f64 / k.max(1) as f64);
 
     let calibration = calib_scene.map(|(id, mut s)| {
-        let full = s.nodes() as u64 * s.steps;
+        let full = s.nodes() as u64 * planned_steps(&s);
         let cut = full > CALIBRATION_BUDGET;
         if cut {
             s.steps = (CALIBRATION_BUDGET / s.nodes() as u64).max(1);
+            let per_pass = s.nodes() as f64 * (s.period / s.dt).ceil();
+            if let Some(a) = &mut s.source.aerobraking {
+                // As many passes as the budget allows (at least one).
+                a.max_passes = ((CALIBRATION_BUDGET as f64 / per_pass) as u32).max(1);
+            }
         }
         s.source.output.timeseries_every = 0;
         let mut ws = Workspace::new();
@@ -151,6 +168,7 @@ pub fn estimate(c: &Campaign, threads: usize) -> Estimate {
         cpu_seconds: cpu,
         wall_seconds: cpu.map(|c| c / threads.max(1) as f64),
         threads,
+        upper_bound: c.layout().aerobraking,
     }
 }
 
@@ -361,10 +379,18 @@ impl Estimate {
                 }
                 let _ = writeln!(
                     s,
-                    "estimate     {} CPU, {} wall on {} threads",
+                    "estimate     {}{} CPU, {} wall on {} threads{}",
+                    if self.upper_bound { "at most " } else { "" },
                     duration(cpu),
                     duration(w),
-                    self.threads
+                    self.threads,
+                    if self.upper_bound {
+                        " (multi-pass: every run taken to aerobraking.max_passes periods of its \
+                         start orbit; a campaign that reaches its target or loses its tether \
+                         stops sooner)"
+                    } else {
+                        ""
+                    }
                 );
             }
             _ => {
