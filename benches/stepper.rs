@@ -285,3 +285,25 @@ fn paper_run_heating(bencher: Bencher, case: &str) {
     let mut ws = Workspace::new();
     bencher.bench_local(|| aerotether::run::run_single(divan::black_box(&scene), &mut ws));
 }
+
+/// Issue 31, item 5: what a 100-pass campaign of the paper system at 6 segments costs against
+/// one single-pass run of it (`single`: the paper scene as it is, 8 637 steps). `passes_100`:
+/// the same system from the same orbit with a periapse of 300 km (every pass skims the air)
+/// and the documented material damping (η = 2.5e9 Pa·s: the elastic tether's snap loads
+/// between passes break it at pass 22) for exactly 100 passes, no corridor (so no
+/// look-ahead), the accuracy target off in both. Ratio of the medians in `benches/README.md`.
+#[divan::bench(args = ["single", "passes_100"], sample_count = 3, sample_size = 1)]
+fn multi_pass(bencher: Bencher, case: &str) {
+    let mut sets = vec![("integrator.accuracy", "0.0")];
+    if case == "passes_100" {
+        sets.extend([
+            ("orbit.periapse_altitude_m", "300000.0"),
+            ("tether.viscosity_pa_s", "2.5e9"),
+            ("aerobraking.target_apoapse_altitude_m", "1.0"),
+            ("aerobraking.max_passes", "100"),
+        ]);
+    }
+    let scene = Scene::build(&scene_with(PAPER_AEROBRAKING, &sets)).expect("paper scene");
+    let mut ws = Workspace::new();
+    bencher.bench_local(|| aerotether::run::run_single(divan::black_box(&scene), &mut ws));
+}
