@@ -140,4 +140,53 @@ fn every_pass_once_after_a_kill_a_lost_runs_file_and_a_resume() {
     assert_eq!(sigmas.iter().filter(|s| **s > 0.0).count(), 12);
     let factors = a.floats("density_factor");
     assert!(factors.iter().all(|f| *f > 0.0) && factors.iter().any(|f| (f - 1.0).abs() > 1e-3));
+    // Each run its own sequence of pass densities (a seed from its own stream): the first
+    // passes' factors of the 12 runs all differ.
+    let (pass_col, f_col) = (a.col("pass"), a.col("density_factor"));
+    let firsts: BTreeSet<u64> = a
+        .rows
+        .values()
+        .flatten()
+        .filter(|r| r[pass_col] == Cell::U(1))
+        .map(|r| match r[f_col] {
+            Cell::F(bits) => bits,
+            ref c => panic!("density_factor is {c:?}"),
+        })
+        .collect();
+    assert_eq!(firsts.len(), 12);
+}
+
+#[test]
+fn a_zipped_corridor_band_is_checked_step_by_step_not_value_by_value() {
+    // The base band is 0.001-0.01; the zipped steps (0.02, 0.03) and (0.0005, 0.0008) are
+    // each valid together, though 0.02 alone is no valid low and 0.0008 alone no valid high.
+    let tmp = tempfile::tempdir().unwrap();
+    let base = format!(
+        "{BASE}\n[aerobraking]\ntarget_apoapse_altitude_m = 1.0e6\nmax_passes = 2\n\
+         [aerobraking.corridor]\nquantity = \"peak_strain_pass\"\nlow = 0.001\nhigh = 0.01\n"
+    );
+    std::fs::write(tmp.path().join("zip_base.toml"), base).unwrap();
+    let axes = |zip: &str| {
+        format!(
+            "name = \"zip\"\nseed = 1\nbase = \"zip_base.toml\"\n\
+             [[axes]]\npath = \"aerobraking.corridor.low\"\nvalues = [0.02, 0.0005]\n{zip}\
+             [[axes]]\npath = \"aerobraking.corridor.high\"\nvalues = [0.03, 0.0008]\n{zip}"
+        )
+    };
+    let zipped = write_spec(tmp.path(), "zipped", &axes("zip = \"band\"\n"));
+    let o = run(&["check", zipped.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("2 runs") || stdout(&o).contains("runs         2"),
+        "{}",
+        stdout(&o)
+    );
+    let crossed = write_spec(tmp.path(), "crossed", &axes(""));
+    let o = run(&["check", crossed.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stdout(&o));
+    assert!(
+        stderr(&o).contains("axes[0].values[0] → aerobraking.corridor"),
+        "{}",
+        stderr(&o)
+    );
 }

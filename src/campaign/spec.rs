@@ -875,7 +875,7 @@ fn check_execution(ex: &ExecutionSpec) -> Result<(), SpecError> {
 }
 
 /// Step 5: the axes, each value typed for its path and checked by building the scene with it
-/// alone.
+/// alone (a zipped axis's with the same step of its group, [`check_zipped_steps`]).
 fn resolve_axes(spec: &CampaignSpec, base: &FixedBase) -> Result<Vec<Axis>, SpecError> {
     let fixed_paths: HashMap<&str, ()> = base.fixed.iter().map(|(p, _)| (p.as_str(), ())).collect();
     let base_tree = &base.tree;
@@ -927,26 +927,11 @@ fn resolve_axes(spec: &CampaignSpec, base: &FixedBase) -> Result<Vec<Axis>, Spec
             )?;
         }
         let values: Vec<toml::Value> = raw.into_iter().map(|v| coerce(reference, v)).collect();
-        for (j, v) in values.iter().enumerate() {
-            let vkey = format!("{key}.{}[{j}]", kind.as_str());
-            match try_override(base_tree, &a.path, v.clone()) {
-                Ok(s) => {
-                    Scene::build(&s).map_err(|e| scene_error(&vkey, v, e))?;
-                    if SummaryLayout::of(&s) != SummaryLayout::of(&base.spec) {
-                        return Err(SpecError::new(
-                            vkey,
-                            show(v),
-                            "a value that keeps the table's columns: whether runs estimate \
-                             their error (integrator.error_estimate, integrator.accuracy) or \
-                             run replicas (run.sensitivity_replicas) is one setting for the \
-                             whole campaign (give it in [set] or the base scene)",
-                        ));
-                    }
-                }
-                Err(None) => {
-                    return Err(unknown_path(&format!("{key}.path"), &a.path, base_tree));
-                }
-                Err(Some(e)) => return Err(scene_error(&vkey, v, e)),
+        if a.zip.is_none() {
+            // (A zipped axis's values are checked with its group's, step by step, below.)
+            for (j, v) in values.iter().enumerate() {
+                let vkey = format!("{key}.{}[{j}]", kind.as_str());
+                check_axis_value(base, base_tree, &[], &vkey, &a.path, v, &key)?;
             }
         }
         axes.push(Axis {
@@ -957,7 +942,74 @@ fn resolve_axes(spec: &CampaignSpec, base: &FixedBase) -> Result<Vec<Axis>, Spec
             kind,
         });
     }
+    check_zipped_steps(base, &axes)?;
     Ok(axes)
+}
+
+/// Checks the axis value `v` of `path` (its key `vkey`, the axis's `key`) by building the scene
+/// of `base_tree` with `partners` (path, value) and it applied: a valid scene with the base's
+/// table layout.
+fn check_axis_value(
+    base: &FixedBase,
+    base_tree: &toml::Value,
+    partners: &[(&str, &toml::Value)],
+    vkey: &str,
+    path: &str,
+    v: &toml::Value,
+    key: &str,
+) -> Result<(), SpecError> {
+    let mut tree = base_tree.clone();
+    for (p, pv) in partners {
+        let _ = paths::set(&mut tree, p, (*pv).clone());
+    }
+    match try_override(&tree, path, v.clone()) {
+        Ok(s) => {
+            Scene::build(&s).map_err(|e| scene_error(vkey, v, e))?;
+            if SummaryLayout::of(&s) != SummaryLayout::of(&base.spec) {
+                return Err(SpecError::new(
+                    vkey,
+                    show(v),
+                    "a value that keeps the table's columns: whether runs estimate \
+                     their error (integrator.error_estimate, integrator.accuracy) or \
+                     run replicas (run.sensitivity_replicas) is one setting for the \
+                     whole campaign (give it in [set] or the base scene)",
+                ));
+            }
+            Ok(())
+        }
+        Err(None) => Err(unknown_path(&format!("{key}.path"), path, base_tree)),
+        Err(Some(e)) => Err(scene_error(vkey, v, e)),
+    }
+}
+
+/// The zipped axes' values, step by step: step j of a group is its axes' j-th values applied
+/// together (a corridor's `low` with its `high`), each axis's value checked with the others of
+/// its step. Groups of unequal lengths are left to [`zip_groups`].
+fn check_zipped_steps(base: &FixedBase, axes: &[Axis]) -> Result<(), SpecError> {
+    for (i, a) in axes.iter().enumerate() {
+        let Some(z) = &a.zip else { continue };
+        let group: Vec<&Axis> = axes.iter().filter(|b| b.zip.as_ref() == Some(z)).collect();
+        let steps = group.iter().map(|b| b.values.len()).min().unwrap_or(0);
+        for j in 0..steps.min(a.values.len()) {
+            let partners: Vec<(&str, &toml::Value)> = group
+                .iter()
+                .filter(|b| b.path != a.path)
+                .map(|b| (b.path.as_str(), &b.values[j]))
+                .collect();
+            let key = format!("axes[{i}]");
+            let vkey = format!("{key}.{}[{j}]", a.kind.as_str());
+            check_axis_value(
+                base,
+                &base.tree,
+                &partners,
+                &vkey,
+                &a.path,
+                &a.values[j],
+                &key,
+            )?;
+        }
+    }
+    Ok(())
 }
 
 /// Step 6: the product factors (a zip group is one factor, at its first axis's position)
