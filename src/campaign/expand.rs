@@ -15,7 +15,10 @@
 //! (`atmosphere.perturbation.sigma > 0`) without an `atmosphere.perturbation.seed` gets one
 //! drawn from its own stream after the dispersions (63 bits, a TOML integer): each run sees
 //! its own field, the same one whatever thread or shard runs it and on resume, and the
-//! dispersions' draws are those of the campaign without the perturbation.
+//! dispersions' draws are those of the campaign without the perturbation. Likewise a
+//! multi-pass run with per-pass density dispersion (`aerobraking.pass_density_sigma > 0`)
+//! without an `aerobraking.seed` gets the next draw as its seed: every run its own sequence of
+//! pass densities.
 
 use rand::rngs::ChaCha8Rng;
 use rand::{Rng, SeedableRng};
@@ -99,6 +102,7 @@ pub(crate) fn expand_on(c: &Campaign, run_id: u64, mut tree: toml::Value) -> Run
         let _ = paths::set(&mut tree, &d.path, cell);
     }
     fill_perturbation_seed(&mut rng, &mut tree);
+    fill_pass_density_seed(&mut rng, &mut tree);
     let cells = c
         .params()
         .iter()
@@ -125,6 +129,19 @@ fn fill_perturbation_seed(rng: &mut ChaCha8Rng, tree: &mut toml::Value) {
     const SEED: &str = "atmosphere.perturbation.seed";
     let perturbed = number(paths::get(tree, SIGMA)).is_some_and(|s| s > 0.0);
     if !perturbed || paths::get(tree, SEED).is_some() {
+        return;
+    }
+    let seed = (rng.next_u64() >> 1) as i64;
+    let _ = paths::set(tree, SEED, toml::Value::Integer(seed));
+}
+
+/// Gives a multi-pass run with per-pass density dispersion and no `aerobraking.seed` its own:
+/// the next draw of its stream `rng` (module doc, "Perturbation seeds").
+fn fill_pass_density_seed(rng: &mut ChaCha8Rng, tree: &mut toml::Value) {
+    const SIGMA: &str = "aerobraking.pass_density_sigma";
+    const SEED: &str = "aerobraking.seed";
+    let dispersed = number(paths::get(tree, SIGMA)).is_some_and(|s| s > 0.0);
+    if !dispersed || paths::get(tree, SEED).is_some() {
         return;
     }
     let seed = (rng.next_u64() >> 1) as i64;

@@ -36,8 +36,9 @@ pub struct AerobrakingSpec {
     #[serde(default)]
     pub pass_density_sigma: f64,
     /// Seed of the per-pass density factors: pass k's factor is drawn from a stream seeded by
-    /// (seed, k), so a run's passes are the same whatever the threads or shards. A campaign
-    /// gives every run its own sequence by making the seed an axis or a dispersion. Default 0.
+    /// (seed, k), so a run's passes are the same whatever the threads or shards. In a campaign
+    /// a run with `pass_density_sigma > 0` and no seed of its own gets one from its random
+    /// stream (its own sequence of passes). Default 0.
     #[serde(default)]
     pub seed: u64,
     /// The corridor the manoeuvres at apoapse hold (absent: no corridor control, only the
