@@ -15,6 +15,12 @@ for d in "$old"/*/; do
     printf '%-34s ' "$name"
     python3 scripts/compare_tables.py "$a" "$b" "$@" || fail=$((fail + 1))
     n=$((n + 1))
+    # A multi-pass scene's passes table too (one row per pass).
+    if [[ -f $d/passes.parquet ]]; then
+        printf '%-34s ' "$name/passes"
+        python3 scripts/compare_tables.py "$d/passes.parquet" "$new/$name/passes.parquet" "$@" || fail=$((fail + 1))
+        n=$((n + 1))
+    fi
 done
 echo "compare_ready: $((n - fail)) of $n tables match"
 ((fail == 0))

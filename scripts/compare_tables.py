@@ -6,8 +6,8 @@ Usage:
 
 A and B are each either a campaign directory (its ``runs/*.parquet`` are read and
 concatenated) or one Parquet file (``sizing.parquet``, ``summary.parquet``, ...).
-Rows are sorted by ``run_id`` when the table has one, else by ``grid_index``,
-else kept in file order. ``wall_time_s`` is always ignored (timing differs
+Rows are sorted by ``run_id`` when the table has one (by ``run_id`` and ``pass`` in a
+passes table), else by ``grid_index``, else kept in file order. ``wall_time_s`` is always ignored (timing differs
 between runs); ``--ignore`` drops more columns.
 
 Without ``--rtol`` every remaining cell must be exactly equal (NaN equals NaN,
@@ -86,6 +86,12 @@ def load_table(path: Path, ignore: list[str]) -> tuple[pa.Table, int, str | None
     drop = [c for c in list(IGNORED_COLUMNS) + ignore if c in table.column_names]
     if drop:
         table = table.drop_columns(drop)
+    if "run_id" in table.column_names and "pass" in table.column_names:
+        # A passes table (issue 31): one row per (run_id, pass).
+        pairs = list(zip(table.column("run_id").to_pylist(), table.column("pass").to_pylist()))
+        if None in {x for p in pairs for x in p} or len(set(pairs)) != len(pairs):
+            raise UsageError(f"{name}: (run_id, pass) is not unique and non-null")
+        return table.sort_by([("run_id", "ascending"), ("pass", "ascending")]), len(files), "run_id"
     key = next((k for k in SORT_KEYS if k in table.column_names), None)
     if key is None:
         return table, len(files), None
