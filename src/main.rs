@@ -228,7 +228,7 @@ fn cmd_run(a: &RunArgs) -> Result<u8, Error> {
     if !quiet {
         print_summary(s, &scene);
         if output.passes.is_some() {
-            print_campaign(&s.campaign);
+            print_campaign(s);
         }
         eprintln!("wrote {}", summary.display());
     }
@@ -239,7 +239,8 @@ fn cmd_run(a: &RunArgs) -> Result<u8, Error> {
     })
 }
 
-fn print_campaign(c: &aerotether::observe::passes::CampaignRecord) {
+fn print_campaign(s: &aerotether::run::RunSummary) {
+    let c = &s.campaign;
     println!(
         "aerobraking campaign   {} passes in {:.2} days: {}; drag dv {:.2} m/s, manoeuvres {:.2} m/s (final raise {:.2})",
         c.passes,
@@ -251,7 +252,10 @@ fn print_campaign(c: &aerotether::observe::passes::CampaignRecord) {
     );
     println!(
         "campaign benefit       propellant saved {:.1} kg, mass benefit {:.1} kg; worst pass strain {:.5}, temperature {:.1} K",
-        c.propellant_saved, c.mass_benefit, c.worst_pass_peak_strain, c.worst_pass_peak_temperature
+        c.propellant_saved,
+        c.mass_benefit,
+        s.strain.peak_strain_pass,
+        s.heating.peak_tether_temperature
     );
     if !c.corridor_hit_rate.is_nan() || c.walk_in_passes > 0 {
         println!(

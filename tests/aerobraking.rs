@@ -164,12 +164,11 @@ fn the_run_totals_are_the_sums_and_worsts_of_its_passes() {
         .iter()
         .map(|r| r.peak_strain_pass)
         .fold(f64::MIN, f64::max);
-    assert_eq!(c.worst_pass_peak_strain, worst);
+    assert_eq!(s.strain.peak_strain_pass, worst);
     let hottest = rows
         .iter()
         .map(|r| r.peak_tether_temperature)
         .fold(f64::MIN, f64::max);
-    assert_eq!(c.worst_pass_peak_temperature, hottest);
     assert_eq!(s.heating.peak_tether_temperature, hottest);
     let lowest = rows
         .iter()

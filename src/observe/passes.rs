@@ -338,10 +338,6 @@ pub struct CampaignRecord {
     pub propellant_saved: f64,
     /// `propellant_saved` − tether − deployer [kg].
     pub mass_benefit: f64,
-    /// Highest in-pass peak strain of any pass.
-    pub worst_pass_peak_strain: f64,
-    /// Highest peak tether temperature of any pass [K].
-    pub worst_pass_peak_temperature: f64,
     /// Passes outside the corridor after the walk-in (the first pass inside it).
     pub corridor_violations: u64,
     /// Fraction of the passes after the walk-in inside the corridor (NaN: none).
@@ -365,8 +361,6 @@ impl CampaignRecord {
             final_raise_delta_v: f64::NAN,
             propellant_saved: f64::NAN,
             mass_benefit: f64::NAN,
-            worst_pass_peak_strain: f64::NAN,
-            worst_pass_peak_temperature: f64::NAN,
             corridor_violations: 0,
             corridor_hit_rate: f64::NAN,
             walk_in_passes: 0,
@@ -447,22 +441,6 @@ impl CampaignRecord {
             "kg",
             "propellant_saved_kg - tether mass - mission.deployer_mass_kg",
             |r| r.mass_benefit
-        ),
-        crate::col!(
-            CampaignRecord,
-            "worst_pass_peak_strain",
-            F64,
-            "1",
-            "highest in-pass peak strain of any pass",
-            |r| r.worst_pass_peak_strain
-        ),
-        crate::col!(
-            CampaignRecord,
-            "worst_pass_peak_tether_temperature_k",
-            F64,
-            "K",
-            "highest peak tether temperature of any pass; null without heating",
-            |r| r.worst_pass_peak_temperature
         ),
         crate::col!(
             CampaignRecord,

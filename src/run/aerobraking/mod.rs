@@ -531,8 +531,6 @@ fn campaign_totals(
     totals.final_raise_delta_v = raise_dv;
     totals.propellant_saved = if all_ok { saved } else { f64::NAN };
     totals.mass_benefit = totals.propellant_saved - scene.tether_mass - mission.deployer_mass_kg;
-    totals.worst_pass_peak_strain = run.strain.peak_strain_pass;
-    totals.worst_pass_peak_temperature = run.heating.peak_tether_temperature;
     corridor_statistics(
         &mut totals,
         rows,
