@@ -275,3 +275,48 @@ fn a_pass_the_tether_does_not_survive_ends_the_campaign_naming_it() {
     );
     assert!(passes(&out)[0].peak_tether_temperature > 900.0);
 }
+
+#[test]
+fn shooting_holds_the_temperature_band_on_every_pass_without_dispersions() {
+    // The paper system in Zylon with the documented damping, from a 250 km periapse, 8 passes,
+    // corridor 400–520 K on the peak tether temperature: the shooting predictor flies each
+    // coming pass on a copy of the state, so without density dispersions every pass after the
+    // walk-in lands in the band, although the centre of mass's periapse that does it moves by
+    // tens of km from pass to pass (the tether's attitude at periapse does not repeat).
+    let spec = paper(&[
+        ("orbit.periapse_altitude_m", "250000.0"),
+        ("tether.viscosity_pa_s", "2.5e9"),
+        ("tether.material", "\"zylon-pbo\""),
+        ("aerobraking.target_apoapse_altitude_m", "1.0"),
+        ("aerobraking.max_passes", "8"),
+        (
+            "aerobraking.corridor.quantity",
+            "\"peak_tether_temperature_k\"",
+        ),
+        ("aerobraking.corridor.low", "400.0"),
+        ("aerobraking.corridor.high", "520.0"),
+        ("aerobraking.corridor.max_delta_v_m_per_s", "15.0"),
+        ("aerobraking.corridor.predictor", "\"shooting\""),
+    ]);
+    let out = run(&spec);
+    let rows = passes(&out);
+    assert_eq!(rows.len(), 8);
+    assert_eq!(out.summary.campaign.end, CampaignEnd::MaxPasses);
+    assert!(
+        !rows[0].corridor_inside,
+        "the first pass is the walk-in's start"
+    );
+    for r in &rows[1..] {
+        assert!(
+            r.corridor_inside && r.status == Status::Ok,
+            "pass {}: {} K",
+            r.pass,
+            r.corridor_value
+        );
+    }
+    assert_eq!(out.summary.campaign.corridor_hit_rate, 1.0);
+    let periapses: Vec<f64> = rows[1..].iter().map(|r| r.periapse_altitude).collect();
+    let spread = periapses.iter().cloned().fold(f64::MIN, f64::max)
+        - periapses.iter().cloned().fold(f64::MAX, f64::min);
+    assert!(spread > 50e3, "periapse spread {spread} m");
+}

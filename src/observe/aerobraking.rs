@@ -112,7 +112,7 @@ pub struct CorridorSpec {
     /// quantity (no air reached) [m] (default 5 km; still capped by the Δv).
     #[serde(default = "default_walk_in")]
     pub walk_in_step_m: f64,
-    /// What the predictor takes the quantity to follow ([`Predictor`]; default `"look-ahead"`).
+    /// What the predictor takes the quantity to follow ([`Predictor`]; default `"shooting"`).
     #[serde(default)]
     pub predictor: Predictor,
 }
@@ -127,9 +127,21 @@ pub enum Predictor {
     /// and dynamic pressure), predicted for the coming pass by flying the coast to the periapse
     /// ahead without air on a copy of the state (one more half orbit of stepping per pass): it
     /// sees where the tether's attitude will put its lowest point.
-    #[default]
     LookAhead,
+    /// Trial flights of the coming pass itself (model-predictive): starting from the
+    /// look-ahead's manoeuvre, the coming pass is flown on a copy of the state, with the
+    /// manoeuvre, the scene's nominal air (density factor 1) and its observers, up to its
+    /// exit from the atmosphere; the Δv is corrected by the secant of `ln(q − offset)` in Δv
+    /// over at most [`SHOOTING_TRIALS`] trials, and the trial nearest the band's middle is
+    /// flown. It sees the tether's attitude after the manoeuvre and what the air does to it;
+    /// what it cannot know is the coming pass's density dispersion. Each trial costs about
+    /// half an orbit of stepping. The default.
+    #[default]
+    Shooting,
 }
+
+/// Most trial flights of the coming pass per manoeuvre ([`Predictor::Shooting`]).
+pub const SHOOTING_TRIALS: usize = 4;
 
 fn default_max_dv() -> f64 {
     5.0
@@ -156,7 +168,7 @@ impl AerobrakingSpec {
                 high: 0.0,
                 max_delta_v_m_per_s: default_max_dv(),
                 walk_in_step_m: default_walk_in(),
-                predictor: Predictor::LookAhead,
+                predictor: Predictor::Shooting,
             }),
         };
         toml::Value::try_from(&full).unwrap_or(toml::Value::Table(Default::default()))

@@ -15,12 +15,16 @@
 //! the last pass's: x*. The manoeuvre then moves the centre of mass's periapse by
 //! `x* − x_pred`, x_pred the coming pass's x without a manoeuvre: the periapse itself
 //! (`periapse`), or the probe's lowest altitude on a copy of the state flown to the periapse
-//! without air (`look-ahead`), which sees the tether's attitude there.
+//! without air (`look-ahead`), which sees the tether's attitude there. `shooting` (the
+//! default) starts from the look-ahead's manoeuvre and corrects it by trial flights of the
+//! coming pass itself (`crate::run::aerobraking`'s `shoot`, the secant of `ln(q − offset)` in
+//! Δv).
 //!
 //! **Limits.** With `periapse` the probe's altitude at periapse also depends on the tether's
 //! attitude there, which a hanging, librating or tumbling tether does not repeat from pass to
 //! pass; `look-ahead` takes the attitude of the unmanoeuvred coast (a few m/s of Δv shift the
-//! periapse time by seconds) and ignores what the air does to it before the lowest point. A
+//! periapse time by seconds) and ignores what the air does to it before the lowest point;
+//! `shooting` knows both but not the coming pass's density dispersion. A
 //! pass that measured nothing (no air reached, q ≤ offset) walks x in by `walk_in_step_m`;
 //! every corridor manoeuvre is capped at `max_delta_v_m_per_s`.
 
@@ -111,9 +115,47 @@ impl Controller {
         h_p + ((y - middle.ln()) / self.slope).clamp(-most, most)
     }
 
+    /// The band's lower end.
+    pub fn low(&self) -> f64 {
+        self.spec.low
+    }
+
+    /// The band's upper end.
+    pub fn high(&self) -> f64 {
+        self.spec.high
+    }
+
     /// The Δv cap of a corridor manoeuvre [m/s].
     pub fn max_delta_v(&self) -> f64 {
         self.spec.max_delta_v_m_per_s
+    }
+
+    /// `ln(q − offset)` of a pass's value q: the predictor's variable (NaN when q is at or
+    /// below the offset or not measured: no air reached).
+    pub fn log_excess(&self, q: f64) -> f64 {
+        let excess = q - self.offset;
+        if excess > 0.0 && excess.is_finite() {
+            excess.ln()
+        } else {
+            f64::NAN
+        }
+    }
+
+    /// `ln(√(low·high) − offset)`: where the predictor aims (NaN for a band at or below the
+    /// offset).
+    pub fn log_target(&self) -> f64 {
+        self.log_excess((self.spec.low * self.spec.high).sqrt())
+    }
+
+    /// The slope the predictor started from, `1/H` at the first pass's control altitude [1/m]
+    /// (NaN before the first pass was measured).
+    pub fn seed_slope(&self) -> f64 {
+        self.seed_slope
+    }
+
+    /// How far one walk-in manoeuvre lowers the periapse [m].
+    pub fn walk_in_step(&self) -> f64 {
+        self.spec.walk_in_step_m
     }
 }
 

@@ -97,14 +97,30 @@ fn radial(masses: &[f64], ws: &Workspace) -> f64 {
     r.dot(&v)
 }
 
-/// Flies one segment with `stepper` from the current state to the apoapse after the next
-/// periapse, or until a guard stops it or `max_steps` more steps were taken.
+/// Where a segment ends.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum SegmentEnd {
+    /// At the apoapse after the next periapse (a pass of the campaign).
+    Apoapse,
+    /// At the first step after the periapse with no node in the atmosphere, once a node has
+    /// been in it (else [`TRIAL_AIRLESS_S`] after the periapse): a trial of the pass
+    /// ([`Predictor::Shooting`]), whose pass quantities are then complete.
+    AirExit,
+}
+
+/// How long past the centre of mass's periapse a trial that met no air flies on [s] (the
+/// lowest point may trail the centre of mass by a swing of the tether).
+const TRIAL_AIRLESS_S: f64 = 600.0;
+
+/// Flies one segment with `stepper` from the current state to its `end`, or until a guard
+/// stops it or `max_steps` more steps were taken.
 fn segment<S: Stepper>(
     scene: &Scene,
     stepper: &S,
     config: &crate::observe::ObserveConfig<'_>,
     ws: &mut Workspace,
     max_steps: u64,
+    end: SegmentEnd,
 ) -> Segment {
     let none = StepInfo {
         iterations: 0,
@@ -123,14 +139,17 @@ fn segment<S: Stepper>(
     let mut rv = radial(&scene.masses, ws);
     let mut past_periapse = false;
     let mut lowest = f64::NAN;
+    let (mut in_air, mut entered, mut periapse_time) = (false, false, f64::NAN);
     while stop.is_none() && ws.state.step < start_step + max_steps {
         let halvings = scene.max_step_halvings;
         match retry::step_with_retry(stepper, ws, scene.dt, halvings, &mut retries) {
             Ok(info) => {
                 let system = Bound(stepper, &ws.state);
                 stop = obs.after_step(sample(ws, scene.dt, info, &system)).err();
-                if info.inside > 0 {
+                in_air = info.inside > 0;
+                if in_air {
                     lowest = lowest.min(lowest_node(scene, &ws.state.x));
+                    entered = true;
                 }
             }
             Err(f) => {
@@ -140,9 +159,17 @@ fn segment<S: Stepper>(
             }
         }
         let next = radial(&scene.masses, ws);
-        if rv < 0.0 && next >= 0.0 {
+        if rv < 0.0 && next >= 0.0 && !past_periapse {
             past_periapse = true;
+            periapse_time = ws.state.t;
         } else if past_periapse && rv > 0.0 && next <= 0.0 {
+            break;
+        }
+        if end == SegmentEnd::AirExit
+            && past_periapse
+            && !in_air
+            && (entered || ws.state.t > periapse_time + TRIAL_AIRLESS_S)
+        {
             break;
         }
         rv = next;
@@ -227,6 +254,11 @@ fn fly<G: Gravity, A: Aero>(
     let (mut drag_dv, mut man_dv, mut raise_dv) = (0.0, 0.0, 0.0);
     let mut dv_before = 0.0;
     let (mut end, mut end_detail) = (CampaignEnd::MaxPasses, String::new());
+    // The shooting predictor's trials fly the scene's nominal air (density factor 1).
+    let (nominal_aero, nominal_drag) = air_of(1.0);
+    let mut nominal_config = observe_config(scene, A::ACTIVE);
+    nominal_config.air = nominal_drag.as_ref();
+    nominal_config.steps = u64::MAX;
     for k in 1..=spec.max_passes as u64 {
         let factor = density_factor(spec.seed, k, spec.pass_density_sigma);
         let (aero, drag) = air_of(factor);
@@ -234,23 +266,14 @@ fn fly<G: Gravity, A: Aero>(
         config.air = drag.as_ref();
         config.steps = u64::MAX;
         let before = centre_of_mass_apsides(gm, masses, &ws.state.x, &ws.state.v);
-        let seg = if scene.mode == StepperMode::Implicit {
-            segment(
-                scene,
-                &implicit_for(scene, gravity, &aero),
-                &config,
-                ws,
-                max_steps,
-            )
-        } else {
-            segment(
-                scene,
-                &midpoint_for(scene, gravity, &aero),
-                &config,
-                ws,
-                max_steps,
-            )
-        };
+        let seg = fly_segment(
+            scene,
+            gravity,
+            (&aero, &config),
+            ws,
+            max_steps,
+            SegmentEnd::Apoapse,
+        );
         let s = &seg.summary;
         let value = controller
             .as_ref()
@@ -281,7 +304,15 @@ fn fly<G: Gravity, A: Aero>(
         // The corridor manoeuvre before the next pass.
         dv_before = controller.as_mut().map_or(0.0, |c| {
             let apsides = (before.periapse_radius, after.periapse_radius);
-            corridor_manoeuvre(scene, gravity, c, &seg, value, apsides, ws, max_steps)
+            let dv = corridor_manoeuvre(scene, gravity, c, &seg, value, apsides, ws, max_steps);
+            if c.predictor() == Predictor::Shooting {
+                let nominal = (&nominal_aero, &nominal_config);
+                shoot(scene, c, ws, dv, |dv| {
+                    trial(scene, gravity, nominal, c.quantity(), ws, dv, max_steps)
+                })
+            } else {
+                dv
+            }
         });
         manoeuvre(masses, ws, dv_before);
         man_dv += dv_before.abs();
@@ -373,7 +404,7 @@ fn corridor_manoeuvre<G: Gravity>(
     let r_ref = scene.altitude_reference_radius;
     let (x_meas, x_pred) = match c.predictor() {
         Predictor::Periapse => (before - r_ref, after - r_ref),
-        Predictor::LookAhead => {
+        Predictor::LookAhead | Predictor::Shooting => {
             let (probe, node) = look_ahead(scene, gravity, ws, max_steps);
             if c.quantity().at_probe() {
                 (seg.summary.probe.min_probe_altitude, probe)
@@ -393,6 +424,127 @@ fn corridor_manoeuvre<G: Gravity>(
         after + (x_target - x_pred),
         c.max_delta_v(),
     )
+}
+
+/// The corridor value of a trial of the coming pass (the shooting predictor): a copy of the
+/// state in `ws` with the manoeuvre `dv` [m/s], flown in the nominal air `aero` with its
+/// observers `config` to the pass's exit from the atmosphere.
+fn trial<G: Gravity, A: Aero>(
+    scene: &Scene,
+    gravity: &G,
+    (aero, config): (&A, &crate::observe::ObserveConfig<'_>),
+    quantity: CorridorQuantity,
+    ws: &Workspace,
+    dv: f64,
+    max_steps: u64,
+) -> f64 {
+    let mut copy = ws.clone();
+    manoeuvre(&scene.masses, &mut copy, dv);
+    let seg = fly_segment(
+        scene,
+        gravity,
+        (aero, config),
+        &mut copy,
+        max_steps,
+        SegmentEnd::AirExit,
+    );
+    corridor_value(quantity, &seg.summary)
+}
+
+/// [`segment`] with the scene's stepper (its mode) over `gravity` and the air `aero`, observed
+/// by `config`.
+fn fly_segment<G: Gravity, A: Aero>(
+    scene: &Scene,
+    gravity: &G,
+    (aero, config): (&A, &crate::observe::ObserveConfig<'_>),
+    ws: &mut Workspace,
+    max_steps: u64,
+    end: SegmentEnd,
+) -> Segment {
+    if scene.mode == StepperMode::Implicit {
+        let stepper = implicit_for(scene, gravity, aero);
+        segment(scene, &stepper, config, ws, max_steps, end)
+    } else {
+        let stepper = midpoint_for(scene, gravity, aero);
+        segment(scene, &stepper, config, ws, max_steps, end)
+    }
+}
+
+/// The shooting predictor's Δv ([`Predictor::Shooting`]): from the look-ahead's `dv0`, trial
+/// flights `value_of(dv)` of the coming pass (its corridor value) at most
+/// [`spec::SHOOTING_TRIALS`] times, each next Δv from the secant of `ln(q − offset)` in Δv
+/// through the last two trials that measured the quantity (after one: the periapse moved by
+/// `(y − y*)·H`, at most one scale height, through [`delta_v_for_periapse`]; after a trial
+/// that met no air: `walk_in_step_m` lower), within the cap. It stops at a trial inside the
+/// band within a quarter of the band's half-width (in `ln`) of its middle and returns the
+/// trial inside the band nearest the middle, else the nearest: always a Δv whose pass was
+/// flown.
+fn shoot(
+    scene: &Scene,
+    c: &Controller,
+    ws: &Workspace,
+    dv0: f64,
+    mut value_of: impl FnMut(f64) -> f64,
+) -> f64 {
+    let target = c.log_target();
+    if target.is_nan() {
+        return dv0;
+    }
+    let (gm, cap) = (scene.planet.gm, c.max_delta_v());
+    let (r, v) = centre_of_mass(&scene.masses, &ws.state.x, &ws.state.v);
+    let dir = v / v.norm();
+    let periapse_after = |dv: f64| crate::orbit::apsides(gm, &r, &(v + dv * dir)).periapse_radius;
+    let slope = if c.seed_slope().is_finite() {
+        c.seed_slope()
+    } else {
+        let rp = periapse_after(dv0);
+        scene.drag.as_ref().map_or(f64::NAN, |d| {
+            d.atmosphere
+                .inv_scale_height_at(&d.planet, &V3::new(rp, 0.0, 0.0))
+        })
+    };
+    let accept = 0.125 * (c.log_excess(c.high()) - c.log_excess(c.low())).abs();
+    // (Δv, miss in ln, inside) of the best trial, and (Δv, y) of the last that measured.
+    let mut best: Option<(f64, f64, bool)> = None;
+    let mut last: Option<(f64, f64)> = None;
+    let mut dv = dv0;
+    for _ in 0..spec::SHOOTING_TRIALS {
+        let q = value_of(dv);
+        let y = c.log_excess(q);
+        let inside = c.inside(q);
+        let miss = if y.is_finite() {
+            (y - target).abs()
+        } else {
+            f64::INFINITY
+        };
+        if best.is_none_or(|(_, m, i)| (inside && !i) || (inside == i && miss < m)) {
+            best = Some((dv, miss, inside));
+        }
+        if inside && miss <= accept {
+            break;
+        }
+        let next = match last {
+            _ if !y.is_finite() => {
+                delta_v_for_periapse(gm, &r, &v, periapse_after(dv) - c.walk_in_step(), cap)
+            }
+            Some((dv1, y1)) if y != y1 && dv != dv1 => {
+                (dv + (target - y) * (dv - dv1) / (y - y1)).clamp(-cap, cap)
+            }
+            _ => {
+                let most = 1.0 / slope;
+                let up = ((y - target) / slope).clamp(-most, most);
+                delta_v_for_periapse(gm, &r, &v, periapse_after(dv) + up, cap)
+            }
+        };
+        if y.is_finite() {
+            last = Some((dv, y));
+        }
+        if !next.is_finite() || (next - dv).abs() < 1e-9 {
+            break;
+        }
+        dv = next;
+    }
+    best.map_or(dv0, |(dv, _, _)| dv)
 }
 
 /// The control altitude the next pass should fly at [m] after a pass that flew at `x` [m]
@@ -635,5 +787,67 @@ mod tests {
         assert_eq!(density_factor(7, 5, sigma), density_factor(7, 5, sigma));
         assert_ne!(density_factor(7, 5, sigma), density_factor(8, 5, sigma));
         assert_eq!(density_factor(7, 5, 0.0), 1.0);
+    }
+
+    #[test]
+    fn shooting_lands_a_log_linear_quantity_in_its_band_within_its_trials() {
+        // The paper system at apoapse and a synthetic pass: q − 200 K = 300 K · exp(−(r_p −
+        // r*)/H') in the periapse radius after the burn, r* the radius 2 km below the orbit's,
+        // H' = 8 km against the atmosphere's 11.1 km (the seed slope off by 28 %). The first
+        // trial (Δv 0) is 1.1 off the band's middle in ln (9 km of periapse); the secant must
+        // land within an eighth of the band's ln-width of it inside SHOOTING_TRIALS trials,
+        // return a Δv that was one of them, and keep the cap.
+        let spec = crate::problems::scene_with(crate::problems::PAPER_AEROBRAKING, &[]);
+        let scene = Scene::build(&spec).expect("scene");
+        let mut ws = Workspace::new();
+        let g = crate::forces::gravity::PointMass {
+            gm: scene.planet.gm,
+        };
+        midpoint_for(&scene, &g, &NoAero).init(&mut ws, &scene.x0, &scene.v0);
+        let mu = scene.planet.gm;
+        let (r, v) = centre_of_mass(&scene.masses, &ws.state.x, &ws.state.v);
+        let rp = |dv: f64| crate::orbit::apsides(mu, &r, &(v + dv * v / v.norm())).periapse_radius;
+        let r_star = rp(0.0) - 2e3;
+        let q = |dv: f64| 200.0 + 300.0 * (-(rp(dv) - r_star) / 8e3).exp();
+        let band = spec::CorridorSpec {
+            quantity: CorridorQuantity::PeakTetherTemperatureK,
+            low: 260.0,
+            high: 290.0,
+            max_delta_v_m_per_s: 5.0,
+            walk_in_step_m: 5e3,
+            predictor: Predictor::Shooting,
+        };
+        let mut c = Controller::new(&band, 200.0);
+        let x = rp(0.0) - scene.altitude_reference_radius;
+        let inv_h = 1.0 / 11.1e3;
+        c.next_periapse(x, q(0.0), inv_h);
+        let mut tried = Vec::new();
+        let dv = shoot(&scene, &c, &ws, 0.0, |dv| {
+            tried.push(dv);
+            q(dv)
+        });
+        assert!(tried.len() <= spec::SHOOTING_TRIALS, "{tried:?}");
+        assert!(tried.contains(&dv), "{dv} not among {tried:?}");
+        assert!(dv.abs() <= 5.0);
+        let miss = (c.log_excess(q(dv)) - c.log_target()).abs();
+        let width = c.log_excess(290.0) - c.log_excess(260.0);
+        assert!(
+            c.inside(q(dv)) && miss <= 0.125 * width,
+            "q {} miss {miss} after {tried:?}",
+            q(dv)
+        );
+        // A band beyond the cap: the best trial is returned, at the cap, never an untried Δv.
+        let far = spec::CorridorSpec {
+            low: 1.0e6,
+            high: 2.0e6,
+            ..band
+        };
+        let c = Controller::new(&far, 200.0);
+        let mut tried = Vec::new();
+        let dv = shoot(&scene, &c, &ws, 0.0, |dv| {
+            tried.push(dv);
+            q(dv)
+        });
+        assert!(tried.contains(&dv) && dv == -5.0, "{dv} {tried:?}");
     }
 }
