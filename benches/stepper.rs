@@ -291,11 +291,20 @@ fn paper_run_heating(bencher: Bencher, case: &str) {
 /// the same system from the same orbit with a periapse of 300 km (every pass skims the air)
 /// and the documented material damping (η = 2.5e9 Pa·s: the elastic tether's snap loads
 /// between passes break it at pass 22) for exactly 100 passes, no corridor (so no
-/// look-ahead), the accuracy target off in both. Ratio of the medians in `benches/README.md`.
-#[divan::bench(args = ["single", "passes_100"], sample_count = 3, sample_size = 1)]
+/// look-ahead), the accuracy target off in both. `_newton`: the same with the converged
+/// corrector solved by Newton's method (`integrator.solver = "newton"`, the ready multi-pass
+/// scene's). Ratios of the medians in `benches/README.md`.
+#[divan::bench(
+    args = ["single", "passes_100", "single_newton", "passes_100_newton"],
+    sample_count = 3,
+    sample_size = 1
+)]
 fn multi_pass(bencher: Bencher, case: &str) {
     let mut sets = vec![("integrator.accuracy", "0.0")];
-    if case == "passes_100" {
+    if case.ends_with("_newton") {
+        sets.push(("integrator.solver", "\"newton\""));
+    }
+    if case.starts_with("passes_100") {
         sets.extend([
             ("orbit.periapse_altitude_m", "300000.0"),
             ("tether.viscosity_pa_s", "2.5e9"),
