@@ -728,6 +728,76 @@ mod tests {
     use super::*;
 
     #[test]
+    fn without_air_angular_momentum_and_energy_change_only_by_the_manoeuvres() {
+        // The paper system in point-mass gravity, no air, ρ_b = 1, converged to 1e-12: a
+        // segment (apoapse to apoapse) keeps the total angular momentum Σ m r × v and the
+        // energy to 1e-12 (measured: ~4e-15); a burn of −3 m/s between two segments changes the angular momentum by
+        // exactly Σ m r × Δv and the kinetic energy by Σ m (v·Δv + |Δv|²/2).
+        let spec = crate::problems::scene_with(
+            crate::problems::PAPER_AEROBRAKING,
+            &[
+                ("atmosphere.model", "\"none\""),
+                ("gravity.model", "\"point-mass\""),
+                ("integrator.rho_b", "1.0"),
+                ("integrator.tolerance", "1e-12"),
+                ("integrator.accuracy", "0.0"),
+                ("heating.model", "\"none\""),
+            ],
+        );
+        let scene = Scene::build(&spec).expect("scene");
+        let g = crate::forces::gravity::PointMass {
+            gm: scene.planet.gm,
+        };
+        let mut ws = Workspace::new();
+        let stepper = midpoint_for(&scene, &g, &NoAero);
+        stepper.init(&mut ws, &scene.x0, &scene.v0);
+        let config = observe_config(&scene, false);
+        let max_steps = ((2.0 * scene.period / scene.dt).ceil() as u64).max(1);
+        let momentum = |ws: &Workspace| stepper.angular_momentum(&ws.state);
+        let energy = |ws: &Workspace| stepper.energy(&ws.state);
+        let (h0, e0) = (momentum(&ws), energy(&ws));
+        let one = |ws: &mut Workspace| {
+            segment(
+                &scene,
+                &stepper,
+                &config,
+                ws,
+                max_steps,
+                SegmentEnd::Apoapse,
+            )
+        };
+        one(&mut ws);
+        let (h1, e1) = (momentum(&ws), energy(&ws));
+        assert!(
+            (h1 - h0).norm() < 1e-12 * h0.norm(),
+            "{}",
+            (h1 - h0).norm() / h0.norm()
+        );
+        assert!((e1 - e0).abs() < 1e-12 * e0.abs(), "{}", (e1 - e0) / e0);
+        // The burn: the change it makes, by hand.
+        let (_, vc) = centre_of_mass(&scene.masses, &ws.state.x, &ws.state.v);
+        let dv = -3.0 * vc / vc.norm();
+        let dh: V3 = (0..ws.state.x.len())
+            .map(|i| scene.masses[i] * ws.state.x[i].cross(&dv))
+            .sum();
+        let de: f64 = (0..ws.state.x.len())
+            .map(|i| scene.masses[i] * (ws.state.v[i].dot(&dv) + 0.5 * dv.norm_squared()))
+            .sum();
+        manoeuvre(&scene.masses, &mut ws, -3.0);
+        let (h2, e2) = (momentum(&ws), energy(&ws));
+        assert!((h2 - h1 - dh).norm() < 1e-12 * h1.norm());
+        assert!((e2 - e1 - de).abs() < 1e-12 * e1.abs());
+        one(&mut ws);
+        let (h3, e3) = (momentum(&ws), energy(&ws));
+        assert!(
+            (h3 - h2).norm() < 1e-12 * h2.norm(),
+            "{}",
+            (h3 - h2).norm() / h2.norm()
+        );
+        assert!((e3 - e2).abs() < 1e-12 * e2.abs(), "{}", (e3 - e2) / e2);
+    }
+
+    #[test]
     fn a_manoeuvre_moves_the_apsides_as_vis_viva_predicts_and_keeps_the_tether_still() {
         // The paper system at apoapse (vacuum, point mass): add 3 m/s along the centre of
         // mass's velocity and compare the new osculating apsides with vis-viva by hand.
