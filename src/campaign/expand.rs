@@ -276,6 +276,27 @@ sigma = 100.0
         assert_eq!(seed(&fixed, 3), Some(toml::Value::Integer(7)));
     }
 
+    /// Issue 31: a multi-pass run with dispersed pass densities and no `aerobraking.seed` gets
+    /// one from its own stream (different between runs, the same on every expansion), also
+    /// when the section comes with the base scene (whose serialised tree must not carry a
+    /// seed); a given seed is kept.
+    #[test]
+    fn multi_pass_runs_get_their_own_pass_density_seed() {
+        let section = "[set]\n\"atmosphere.model\" = \"exponential\"\n\
+            \"aerobraking.target_apoapse_altitude_m\" = 1e6\n\
+            \"aerobraking.pass_density_sigma\" = 0.2\n";
+        let axis =
+            "[[axes]]\npath = \"tether.length_m\"\nvalues = [1000.0, 1100.0, 1200.0, 1300.0]\n";
+        let c = campaign(&format!("{section}{axis}"));
+        let seed = |c: &Campaign, i| paths::get(&expand(c, i).tree, "aerobraking.seed").cloned();
+        let seeds: Vec<_> = (0..4).map(|i| seed(&c, i).expect("a seed")).collect();
+        assert!((1..4).all(|i| seeds[i] != seeds[0]), "{seeds:?}");
+        assert_eq!(seed(&c, 2).as_ref(), Some(&seeds[2]));
+        assert!(expand(&c, 1).spec.is_ok());
+        let fixed = campaign(&format!("{section}\"aerobraking.seed\" = 7\n{axis}"));
+        assert_eq!(seed(&fixed, 3), Some(toml::Value::Integer(7)));
+    }
+
     #[test]
     fn integer_paths_get_integers() {
         let c = campaign(

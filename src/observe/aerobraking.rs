@@ -38,9 +38,10 @@ pub struct AerobrakingSpec {
     /// Seed of the per-pass density factors: pass k's factor is drawn from a stream seeded by
     /// (seed, k), so a run's passes are the same whatever the threads or shards. In a campaign
     /// a run with `pass_density_sigma > 0` and no seed of its own gets one from its random
-    /// stream (its own sequence of passes). Default 0.
-    #[serde(default)]
-    pub seed: u64,
+    /// stream (its own sequence of passes). Absent: 0 in a single run. Kept absent in the
+    /// serialised spec, so that a campaign's base scene does not carry a seed for every run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
     /// The corridor the manoeuvres at apoapse hold (absent: no corridor control, only the
     /// final raise).
     #[serde(default)]
@@ -161,7 +162,7 @@ impl AerobrakingSpec {
             max_days: Some(0.0),
             final_periapse_altitude_m: Some(0.0),
             pass_density_sigma: 0.0,
-            seed: 0,
+            seed: Some(0),
             corridor: Some(CorridorSpec {
                 quantity: CorridorQuantity::PeakTetherTemperatureK,
                 low: 0.0,

@@ -260,7 +260,7 @@ fn fly<G: Gravity, A: Aero>(
     nominal_config.air = nominal_drag.as_ref();
     nominal_config.steps = u64::MAX;
     for k in 1..=spec.max_passes as u64 {
-        let factor = density_factor(spec.seed, k, spec.pass_density_sigma);
+        let factor = density_factor(spec.seed.unwrap_or(0), k, spec.pass_density_sigma);
         let (aero, drag) = air_of(factor);
         let mut config = observe_config(scene, A::ACTIVE);
         config.air = drag.as_ref();
