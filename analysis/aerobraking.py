@@ -13,7 +13,10 @@ campaign's totals, and ``DIR/passes/*.parquet``, one row per pass; a directory o
                                             against pass number, one line per run
     ``DIR/plots/aerobraking_corridor.png``  each pass's corridor value against pass number,
                                             with the band (``aerobraking_corridor_low`` /
-                                            ``_high`` of the runs table, when present)
+                                            ``_high`` of the runs table, when present); where
+                                            the runs have different bands (a material zip),
+                                            each pass's position in its own run's band,
+                                            (q - low)/(high - low), the band being 0..1
     ``DIR/plots/aerobraking_benefit.png``   the campaign mass benefit against the tether mass,
                                             coloured by the campaign's days, marked by how it
                                             ended
@@ -125,6 +128,30 @@ def draw_corridor(passes: pl.DataFrame, low: float | None, high: float | None):
     return fig
 
 
+def band_position(runs: pl.DataFrame, passes: pl.DataFrame) -> pl.DataFrame:
+    """The passes with ``band_position``: the corridor value's place in its own run's band,
+    ``(q - low) / (high - low)`` (0 at the low end, 1 at the high end)."""
+    bands = runs.select(["run_id", "aerobraking_corridor_low", "aerobraking_corridor_high"])
+    low, high = pl.col("aerobraking_corridor_low"), pl.col("aerobraking_corridor_high")
+    return passes.join(bands, on="run_id", how="left").with_columns(
+        ((pl.col("corridor_value") - low) / (high - low)).alias("band_position"))
+
+
+def draw_corridor_relative(passes: pl.DataFrame):
+    """Each pass's position in its own run's band against pass number, the band 0..1 shaded."""
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for (run_id,), p in passes.sort("pass").group_by(["run_id"], maintain_order=True):
+        ax.plot(p.get_column("pass").to_numpy(), p.get_column("band_position").to_numpy(),
+                marker=".", lw=0.8, label=f"run {run_id}")
+    ax.axhspan(0.0, 1.0, color="tab:green", alpha=0.15, label="corridor")
+    ax.axhline(0.0, color="tab:green", lw=0.8)
+    ax.axhline(1.0, color="tab:green", lw=0.8)
+    ax.set_xlabel("pass")
+    ax.set_ylabel("(q - low) / (high - low) of its run's band")
+    ax.set_title("per-pass corridor quantity in its band (runs with different bands)")
+    return fig
+
+
 def draw_benefit(summary: pl.DataFrame):
     """Campaign mass benefit [kg] against tether mass [kg], colour = days, marker = end."""
     fig, ax = plt.subplots(figsize=(7, 4.8))
@@ -173,7 +200,13 @@ def main(argv=None) -> int:
     plots = d / "plots"
     plots.mkdir(exist_ok=True)
     save(draw_apsides(passes), plots / "aerobraking_apsides.png")
-    save(draw_corridor(passes, *_band(runs)), plots / "aerobraking_corridor.png")
+    low, high = _band(runs)
+    banded = all(c in runs.columns for c in ("aerobraking_corridor_low", "aerobraking_corridor_high"))
+    if low is None and high is None and banded:
+        corridor = draw_corridor_relative(band_position(runs, passes))
+    else:
+        corridor = draw_corridor(passes, low, high)
+    save(corridor, plots / "aerobraking_corridor.png")
     save(draw_benefit(summary), plots / "aerobraking_benefit.png")
     summary.write_parquet(d / "aerobraking.parquet")
     if not a.quiet:

@@ -79,6 +79,18 @@ def test_cli_writes_the_figures_with_the_band(campaign):
     assert levels == [400.0, 520.0]
 
 
+def test_runs_with_different_bands_are_drawn_in_their_own_band():
+    runs = pl.DataFrame({"run_id": [0, 1], "aerobraking_corridor_low": [300.0, 400.0],
+                         "aerobraking_corridor_high": [360.0, 520.0]})
+    passes = pl.DataFrame({"run_id": [0, 0, 1, 1], "pass": [1, 2, 1, 2],
+                           "corridor_value": [330.0, 390.0, 400.0, 640.0]})
+    p = aerobraking.band_position(runs, passes).sort(["run_id", "pass"])
+    assert p.get_column("band_position").to_list() == pytest.approx([0.5, 1.5, 0.0, 2.0])
+    fig = aerobraking.draw_corridor_relative(p)
+    data = [np.asarray(l.get_ydata()).tolist() for l in fig.axes[0].lines]
+    assert [0.5, 1.5] in data and [0.0, 2.0] in data
+
+
 def test_a_single_pass_table_is_refused(tmp_path):
     (tmp_path / "runs").mkdir()
     pl.DataFrame({"run_id": [0], "status": ["ok"]}).write_parquet(tmp_path / "runs" / "part-s000of001-000000.parquet")
