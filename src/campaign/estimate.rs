@@ -64,10 +64,21 @@ fn scene_of(c: &Campaign, run_id: u64) -> Result<Scene, String> {
 
 /// The steps a run of `s` is planned to take: its `steps`, or for a multi-pass scene
 /// (`[aerobraking]`) an upper bound, `max_passes` periods of the start orbit (a campaign that
-/// reaches its target or loses its tether takes fewer; each pass's orbit is shorter).
+/// reaches its target or loses its tether takes fewer; each pass's orbit is shorter), each
+/// pass with the predictor's own flights on top, one start period each (each stops soon
+/// after the periapse ahead): the look-ahead's, and the shooting predictor's trials
+/// ([`crate::observe::aerobraking::SHOOTING_TRIALS`]).
 fn planned_steps(s: &Scene) -> u64 {
     match &s.source.aerobraking {
-        Some(a) => (a.max_passes as f64 * (s.period / s.dt).ceil()).min(1e15) as u64,
+        Some(a) => {
+            use crate::observe::aerobraking::{Predictor, SHOOTING_TRIALS};
+            let flights = match a.corridor.as_ref().map(|c| c.predictor) {
+                None | Some(Predictor::Periapse) => 1.0,
+                Some(Predictor::LookAhead) => 2.0,
+                Some(Predictor::Shooting) => 2.0 + SHOOTING_TRIALS as f64,
+            };
+            (flights * a.max_passes as f64 * (s.period / s.dt).ceil()).min(1e15) as u64
+        }
         None => s.steps,
     }
 }
@@ -386,8 +397,9 @@ impl Estimate {
                     self.threads,
                     if self.upper_bound {
                         " (multi-pass: every run taken to aerobraking.max_passes periods of its \
-                         start orbit; a campaign that reaches its target or loses its tether \
-                         stops sooner)"
+                         start orbit, with every look-ahead and trial flight of the corridor's \
+                         predictor a period more; a campaign that reaches its target or loses \
+                         its tether stops sooner)"
                     } else {
                         ""
                     }
@@ -398,5 +410,45 @@ impl Estimate {
             }
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A multi-pass run's planned steps bound what it may step: its passes at the start
+    /// orbit's period, and each pass's predictor flights (none, the look-ahead's, the
+    /// look-ahead's and the shooting trials') a period each.
+    #[test]
+    fn multi_pass_plans_count_the_predictors_flights() {
+        let plan = |extra: &[(&str, &str)]| {
+            let mut sets = vec![
+                ("integrator.accuracy", "0.0"),
+                ("aerobraking.target_apoapse_altitude_m", "1.0"),
+                ("aerobraking.max_passes", "7"),
+            ];
+            sets.extend_from_slice(extra);
+            let spec = crate::problems::scene_with(crate::problems::PAPER_AEROBRAKING, &sets);
+            let s = Scene::build(&spec).expect("scene");
+            (planned_steps(&s), (s.period / s.dt).ceil() as u64)
+        };
+        let (none, per) = plan(&[]);
+        assert_eq!(none, 7 * per);
+        let corridor = |p: &'static str| {
+            plan(&[
+                ("aerobraking.corridor.quantity", "\"peak_strain_pass\""),
+                ("aerobraking.corridor.low", "0.001"),
+                ("aerobraking.corridor.high", "0.002"),
+                ("aerobraking.corridor.predictor", p),
+            ])
+            .0
+        };
+        assert_eq!(corridor("\"periapse\""), 7 * per);
+        assert_eq!(corridor("\"look-ahead\""), 2 * 7 * per);
+        assert_eq!(
+            corridor("\"shooting\""),
+            (2 + crate::observe::aerobraking::SHOOTING_TRIALS as u64) * 7 * per
+        );
     }
 }
