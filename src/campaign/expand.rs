@@ -101,8 +101,9 @@ pub(crate) fn expand_on(c: &Campaign, run_id: u64, mut tree: toml::Value) -> Run
         };
         let _ = paths::set(&mut tree, &d.path, cell);
     }
-    fill_perturbation_seed(&mut rng, &mut tree);
-    fill_pass_density_seed(&mut rng, &mut tree);
+    for field in SEEDED {
+        fill_seed(&mut rng, &mut tree, field);
+    }
     let cells = c
         .params()
         .iter()
@@ -122,30 +123,26 @@ pub(crate) fn expand_on(c: &Campaign, run_id: u64, mut tree: toml::Value) -> Run
     }
 }
 
-/// Gives a perturbed run without a field seed its own: the next draw of its stream `rng` after
-/// the dispersions (module doc, "Perturbation seeds").
-fn fill_perturbation_seed(rng: &mut ChaCha8Rng, tree: &mut toml::Value) {
-    const SIGMA: &str = "atmosphere.perturbation.sigma";
-    const SEED: &str = "atmosphere.perturbation.seed";
-    let perturbed = number(paths::get(tree, SIGMA)).is_some_and(|s| s > 0.0);
-    if !perturbed || paths::get(tree, SEED).is_some() {
-        return;
-    }
-    let seed = (rng.next_u64() >> 1) as i64;
-    let _ = paths::set(tree, SEED, toml::Value::Integer(seed));
-}
+/// The random fields a run draws from a seed, as (sigma path, seed path): the atmosphere's
+/// perturbation (issue 32) and a multi-pass run's per-pass densities (issue 31).
+const SEEDED: [(&str, &str); 2] = [
+    (
+        "atmosphere.perturbation.sigma",
+        "atmosphere.perturbation.seed",
+    ),
+    ("aerobraking.pass_density_sigma", "aerobraking.seed"),
+];
 
-/// Gives a multi-pass run with per-pass density dispersion and no `aerobraking.seed` its own:
-/// the next draw of its stream `rng` (module doc, "Perturbation seeds").
-fn fill_pass_density_seed(rng: &mut ChaCha8Rng, tree: &mut toml::Value) {
-    const SIGMA: &str = "aerobraking.pass_density_sigma";
-    const SEED: &str = "aerobraking.seed";
-    let dispersed = number(paths::get(tree, SIGMA)).is_some_and(|s| s > 0.0);
-    if !dispersed || paths::get(tree, SEED).is_some() {
+/// Gives a run whose random field is on (its sigma > 0) and has no seed its own: the next
+/// draw of its stream `rng` after the dispersions, field by field in [`SEEDED`] order (module
+/// doc, "Perturbation seeds").
+fn fill_seed(rng: &mut ChaCha8Rng, tree: &mut toml::Value, (sigma, seed): (&str, &str)) {
+    let on = number(paths::get(tree, sigma)).is_some_and(|s| s > 0.0);
+    if !on || paths::get(tree, seed).is_some() {
         return;
     }
-    let seed = (rng.next_u64() >> 1) as i64;
-    let _ = paths::set(tree, SEED, toml::Value::Integer(seed));
+    let drawn = (rng.next_u64() >> 1) as i64;
+    let _ = paths::set(tree, seed, toml::Value::Integer(drawn));
 }
 
 #[cfg(test)]
